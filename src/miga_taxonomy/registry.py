@@ -45,6 +45,14 @@ class GripperType:
 
 
 @dataclass(frozen=True)
+class Substep:
+    """One label of the sub-step vocabulary (what ``substep_index`` frames index into)."""
+
+    name: str
+    description: str
+
+
+@dataclass(frozen=True)
 class GripperInstance:
     name: str
     type: str
@@ -69,7 +77,12 @@ class GripperInstance:
         )
 
 
-_SECTIONS = {"platform": Platform, "gripper_type": GripperType, "gripper_instance": GripperInstance}
+_SECTIONS = {
+    "platform": Platform,
+    "gripper_type": GripperType,
+    "gripper_instance": GripperInstance,
+    "substep": Substep,
+}
 _POSITIVE = {"dof", "reach_m", "payload_kg", "finger_count", "max_aperture_m", "mass_kg", "max_force_n"}
 
 
@@ -108,14 +121,17 @@ class Taxonomy:
         platforms: Sequence[Platform],
         gripper_types: Sequence[GripperType],
         gripper_instances: Sequence[GripperInstance],
+        substeps: Sequence[Substep] = (),
     ) -> None:
         self.platforms = {p.name: p for p in platforms}
+        self.substeps = {s.name: s for s in substeps}
         self.gripper_types = {t.name: t for t in gripper_types}
         self.gripper_instances = {g.name: g for g in gripper_instances}
         for kind, items, table in (
             ("platform", platforms, self.platforms),
             ("gripper type", gripper_types, self.gripper_types),
             ("gripper instance", gripper_instances, self.gripper_instances),
+            ("sub-step", substeps, self.substeps),
         ):
             if len(items) != len(table):
                 seen: set[str] = set()
@@ -148,6 +164,13 @@ class Taxonomy:
             "type": list(self.type_names),
             "instance": list(self.instance_names),
         }
+
+    def substep_vocabulary(self) -> list[str]:
+        """Sub-step labels in index order: the default vocabulary of ``substep_index``."""
+        return list(self.substeps)
+
+    def substep_descriptions(self) -> dict[str, str]:
+        return {name: s.description for name, s in self.substeps.items()}
 
     # --- lookups -------------------------------------------------------------------------------
     def platform(self, name: str) -> Platform:
@@ -189,18 +212,20 @@ class Taxonomy:
         platforms: Sequence[Platform] = (),
         gripper_types: Sequence[GripperType] = (),
         gripper_instances: Sequence[GripperInstance] = (),
+        substeps: Sequence[Substep] = (),
     ) -> Taxonomy:
         """A new taxonomy with extra entries appended (existing indices are kept)."""
         return Taxonomy(
             [*self.platforms.values(), *platforms],
             [*self.gripper_types.values(), *gripper_types],
             [*self.gripper_instances.values(), *gripper_instances],
+            [*self.substeps.values(), *substeps],
         )
 
     def __repr__(self) -> str:
         return (
             f"Taxonomy({len(self.platforms)} platforms, {len(self.gripper_types)} gripper types, "
-            f"{len(self.gripper_instances)} gripper instances)"
+            f"{len(self.gripper_instances)} gripper instances, {len(self.substeps)} sub-steps)"
         )
 
 
@@ -246,7 +271,7 @@ def load_taxonomy(
                 if entry.name in known:
                     raise TaxonomyError(f"{path}: duplicate {section.replace('_', ' ')} name {entry.name!r}")
             merged[section] += entries
-    return Taxonomy(merged["platform"], merged["gripper_type"], merged["gripper_instance"])
+    return Taxonomy(merged["platform"], merged["gripper_type"], merged["gripper_instance"], merged["substep"])
 
 
 @functools.cache
