@@ -18,6 +18,7 @@ from miga_envs.robots import make_arm
 from miga_envs.scene import CAMERAS, DEPTH_FAR, build_scene
 from miga_envs.tasks.base import Task
 from miga_taxonomy import TaxonomyError, default_taxonomy
+from miga_taxonomy.keys import ENV_GRIPPER_KEY, GRIPPER_LEVELS
 
 OBS_TYPES = ("rgbd", "rgb", "state")
 _OBS_ALIASES = {"pixels_depth_agent_pos": "rgbd", "pixels_agent_pos": "rgb", "pixels": "rgb"}
@@ -30,6 +31,8 @@ BOUND = 100.0
 #: and objects held by friction slip)
 RAMP = 1.0
 HOME_TCP_MAT = np.diag([1.0, -1.0, -1.0])
+#: extra seed word of the instruction-template generator (independent of the objects' stream)
+LANGUAGE_STREAM = 0x1A6E
 
 
 def _make_gripper(gripper: str | Gripper) -> Gripper:
@@ -83,8 +86,9 @@ class MigaEnv(gym.Env):
       with ``obs_type="rgbd"``);
     - ``agent_pos``: float32 ``(8,)`` = tcp position (3, world frame), tcp orientation as an
       axis-angle (3), gripper state (2, from the gripper model);
-    - ``gripper``: ``{"platform", "type", "instance"}`` int64 ``(1,)``, indices into the package
-      taxonomy (``miga_taxonomy.default_taxonomy()``);
+    - ``gripper``: ``{"platform", "type", "instance"}`` int64 ``(1,)``, indices into the declared
+      vocabulary ``env.unwrapped.gripper_vocabulary`` (level -> names in index order: the
+      package taxonomy's, ``miga_taxonomy.default_taxonomy().vocabulary()``, at construction);
     - ``environment_state``: float32 ``(n,)``, privileged object poses (position and wxyz
       quaternion per task object).
 
@@ -108,6 +112,18 @@ class MigaEnv(gym.Env):
     ``max_episode_steps`` (gymnasium's ``TimeLimit`` added by ``gymnasium.make``), and at once if
     the physics became unstable (MuJoCo's bad-acceleration warning; ``info["sim_unstable"]``).
 
+    ## Language
+
+    - ``task_description`` (what LeRobot feeds a policy as ``task``): the objective only, e.g.
+      "take the thin case from the stand". It names no gripper, no gripper type and no
+      strategy, and it is the same for every gripper on a task: the template is drawn per
+      reset from a generator seeded by the reset seed alone (not the objects' stream, not the
+      gripper).
+    - ``gripper_description``: the gripper-specific language of the (gripper, task) pair, e.g.
+      "use the single vacuum suction cup for the UR10 to seal on the case's top face and lift it
+      straight up off the stand" (instance description plus the type's way of doing the task;
+      fixed per pair). Only a policy that is meant to read the gripper as text should get it.
+
     ## Arguments
 
     ``gymnasium.make("miga/<Task>-v0", platform="franka_panda", gripper="franka_hand",
@@ -128,7 +144,8 @@ class MigaEnv(gym.Env):
 
     ## Version History
 
-    - v0: initial release (4 arms, 8 grippers, ``Minimal``).
+    - v0: initial release (4 arms, 8 grippers, ``Minimal``); gripper-agnostic
+      ``task_description``, ``gripper_description`` and ``gripper_vocabulary`` added.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
@@ -169,6 +186,7 @@ class MigaEnv(gym.Env):
             raise TypeError(f"gripper must be an instance name or a Gripper, got {gripper!r}")
         tax.instance(gripper_name)
         task_cls = get_task_class(task) if isinstance(task, str) else task
+        task_cls.check_language()
         gtype = tax.type_of(gripper_name)
         if gtype not in task_cls.supported_gripper_types():
             raise TaxonomyError(
@@ -196,16 +214,20 @@ class MigaEnv(gym.Env):
         self.data = mujoco.MjData(self.model)
         self.settle_steps = self.task_def.settle_steps if settle_steps is None else int(settle_steps)
 
-        # names the env attributes LeRobot reads; the instruction is re-drawn on every reset
+        # the env attributes LeRobot reads; the objective is re-drawn on every reset
         self.task = task_cls.name
-        self.task_description = self.task_def.instruction(gripper_name)
+        self.task_description = self.task_def.instruction()
+        self.gripper_description = self.task_def.gripper_description(gripper_name)
         self.category = task_cls.category
         self.supported_gripper_types = task_cls.supported_gripper_types()
+        # the vocabulary the `gripper` observation indexes into, declared by name
+        self.gripper_vocabulary: dict[str, list[str]] = tax.vocabulary()
+        names = {"platform": platform, "type": gtype, "instance": gripper_name}
         self.gripper_index = {
-            "platform": np.array([tax.platform_index(platform)], dtype=np.int64),
-            "type": np.array([tax.type_index(gtype)], dtype=np.int64),
-            "instance": np.array([tax.instance_index(gripper_name)], dtype=np.int64),
+            level: np.array([self.gripper_vocabulary[level].index(names[level])], dtype=np.int64)
+            for level in GRIPPER_LEVELS
         }
+        self._language_rng: np.random.Generator | None = None
 
         # --- controller and home posture ----------------------------------------------------------
         layout = self.scene.layout
@@ -243,13 +265,12 @@ class MigaEnv(gym.Env):
         # --- spaces ---------------------------------------------------------------------------
         self.action_space = spaces.Box(ACTION_LOW.copy(), ACTION_HIGH.copy(), dtype=np.float32)
         n_env = len(self.task_def.environment_state(self.model, self.data))
-        n_tax = (len(tax.platform_names), len(tax.type_names), len(tax.instance_names))
         obs: dict[str, spaces.Space] = {
             "agent_pos": spaces.Box(-BOUND, BOUND, (8,), dtype=np.float32),
-            "gripper": spaces.Dict(
+            ENV_GRIPPER_KEY: spaces.Dict(
                 {
-                    k: spaces.Box(0, n - 1, (1,), dtype=np.int64)
-                    for k, n in zip(("platform", "type", "instance"), n_tax, strict=True)
+                    level: spaces.Box(0, len(self.gripper_vocabulary[level]) - 1, (1,), dtype=np.int64)
+                    for level in GRIPPER_LEVELS
                 }
             ),
             "environment_state": spaces.Box(-BOUND, BOUND, (n_env,), dtype=np.float32),
@@ -312,7 +333,11 @@ class MigaEnv(gym.Env):
             self._control_step(settle)
         self.controller.reset_goal(d)
         self.task_def.on_settled(m, d)
-        self.task_description = self.task_def.instruction(self.gripper_name, self.np_random)
+        if seed is not None:
+            self._language_rng = np.random.default_rng([int(seed), LANGUAGE_STREAM])
+        elif self._language_rng is None:
+            self._language_rng = np.random.default_rng()
+        self.task_description = self.task_def.instruction(self._language_rng)
         self._steps = 0
         self._frames, self._frame_step = None, -1
         info = self._info()
@@ -392,7 +417,7 @@ class MigaEnv(gym.Env):
         gstate = np.asarray(self.gripper.state(self.data), dtype=np.float32).reshape(2)
         obs: dict[str, Any] = {
             "agent_pos": np.concatenate([pos, mat_to_axis_angle(mat), gstate]).astype(np.float32),
-            "gripper": {k: v.copy() for k, v in self.gripper_index.items()},
+            ENV_GRIPPER_KEY: {k: v.copy() for k, v in self.gripper_index.items()},
             "environment_state": self.task_def.environment_state(self.model, self.data).astype(np.float32),
         }
         if self.obs_type != "state":

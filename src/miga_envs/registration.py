@@ -18,7 +18,9 @@ def register_task(cls: type[Task] | None = None, *, max_episode_steps: int | Non
 
     It becomes ``miga/<cls.name>-v<cls.version>`` for ``gymnasium.make`` (kwargs such as
     ``platform``, ``gripper``, ``image_size``, ``obs_type`` pass through to
-    :class:`~miga_envs.env.MigaEnv`) and appears in :func:`list_tasks`.
+    :class:`~miga_envs.env.MigaEnv`) and appears in :func:`list_tasks`. Its language is checked
+    (:meth:`~miga_envs.tasks.base.Task.check_language`): ``instruction_templates`` state the
+    objective only (no ``{gripper}`` placeholders), ``gripper_instructions`` name taxonomy types.
     """
 
     def _register(task_cls: type[Task]) -> type[Task]:
@@ -38,6 +40,7 @@ def register_task(cls: type[Task] | None = None, *, max_episode_steps: int | Non
                 f"task name {task_cls.name!r} is already registered by {known.__module__}.{known.__qualname__}"
             )
         task_cls.supported_gripper_types()  # validates the type names
+        task_cls.check_language()  # a gripper-agnostic objective, known types
         TASKS[task_cls.name] = task_cls
         gym_id = task_cls.gym_id()
         if gym_id in gym.registry:

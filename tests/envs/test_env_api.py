@@ -50,9 +50,13 @@ def test_gym_make_attributes_and_instruction():
     assert u.task == "Minimal" and u.category == "flat"
     assert set(u.supported_gripper_types) == set(default_taxonomy().type_names)
     obs, info = env.reset(seed=0)
-    assert "Franka Hand" in u.task_description and "box" in u.task_description
+    assert u.task_description in ("pick up the box", "lift the box")
+    assert u.gripper_description == (
+        "use the Franka Hand parallel-jaw gripper to close across the cube from above and lift it"
+    )
     assert info["is_success"] is False and {"lift", "lifted", "held"} <= set(info)
     tax = default_taxonomy()
+    assert u.gripper_vocabulary == tax.vocabulary()
     assert obs["gripper"]["platform"][0] == tax.platform_index("franka_panda")
     assert obs["gripper"]["type"][0] == tax.type_index("parallel_jaw")
     assert obs["gripper"]["instance"][0] == tax.instance_index("franka_hand")
@@ -64,7 +68,8 @@ def test_register_task_helper_plugs_in_a_new_task():
         name = "ProbeTaskForTests"
         category = "stacked"
         gripper_types = ("parallel_jaw", "suction")
-        instruction_templates = ("stack the cubes with the {gripper} ({gripper_type})",)
+        instruction_templates = ("stack the small cube on the big one",)
+        gripper_instructions = {"suction": "seal on the small cube and set it on the big one"}
 
         def build(self, spec, layout: SceneLayout):
             c = layout.workspace_center
@@ -87,9 +92,11 @@ def test_register_task_helper_plugs_in_a_new_task():
         env = gym.make("miga/ProbeTaskForTests-v0", gripper="franka_hand", obs_type="state")
         obs, info = env.reset(seed=1)
         assert obs["environment_state"].shape == (14,) and "dz" in info
-        assert (
-            env.unwrapped.task_description
-            == "stack the cubes with the Franka Hand parallel-jaw gripper (parallel jaw)"
+        assert env.unwrapped.task_description == "stack the small cube on the big one"
+        # a type without gripper_instructions: the type's taxonomy description and the objective
+        assert env.unwrapped.gripper_description == (
+            "use the Franka Hand parallel-jaw gripper (two rigid fingers closing in parallel) "
+            "to stack the small cube on the big one"
         )
         env.close()
         with pytest.raises(TaxonomyError, match="supported gripper types: parallel_jaw, suction"):
@@ -242,7 +249,8 @@ def test_async_vector_env():
         obs, rew, _term, _trunc, info = venv.step(np.zeros((2, 7), np.float32))
         assert rew.shape == (2,) and "is_success" in info
         assert venv.get_attr("task") == ("Minimal", "Minimal")
-        assert all("Franka Hand" in t for t in venv.get_attr("task_description"))
+        assert all(t in ("pick up the box", "lift the box") for t in venv.get_attr("task_description"))
+        assert all("Franka Hand" in t for t in venv.get_attr("gripper_description"))
         assert obs["gripper"]["platform"].tolist() != [[0], [0]]  # two platforms
     finally:
         venv.close()

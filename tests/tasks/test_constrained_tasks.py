@@ -41,12 +41,13 @@ def test_registered_and_listed():
         assert "Success rule" in doc and "Randomization" in doc and "Strategies" in doc
 
 
-def test_instruction_names_the_gripper_and_platform_kwarg():
+def test_instruction_is_the_objective_and_platform_kwarg():
     env = gym.make("miga/LowShelf-v0", platform="xarm7", gripper="cobot_pump", obs_type="state")
     env.reset(seed=0)
     u = env.unwrapped
     assert u.category == "constrained" and u.platform == "xarm7"
-    assert "pump" in u.task_description and "shelf" in u.task_description
+    assert "shelf" in u.task_description and "pump" not in u.task_description
+    assert "pump" in u.gripper_description and "front face" in u.gripper_description
     env.close()
 
 

@@ -25,12 +25,13 @@ def test_registered_and_listed():
         assert cls.__doc__ and "Success rule" in cls.__doc__ and "Randomization" in cls.__doc__
 
 
-def test_gym_make_names_the_gripper_in_the_instruction():
+def test_gym_make_instruction_is_the_objective_and_the_gripper_has_its_own_text():
     env = gym.make("miga/FlatCase-v0", platform="ur5", gripper="cobot_pump", obs_type="state")
     env.reset(seed=0)
     u = env.unwrapped
     assert u.category == "flat" and "suction" in u.supported_gripper_types
-    assert "pump" in u.task_description
+    assert "case" in u.task_description and "pump" not in u.task_description
+    assert "pump" in u.gripper_description and "top face" in u.gripper_description
     env.close()
 
 

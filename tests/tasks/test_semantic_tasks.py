@@ -65,11 +65,13 @@ def test_registered_and_listed():
         assert "Success rule" in doc and "Randomization" in doc and "throughout" in doc
 
 
-def test_instruction_names_the_gripper():
+def test_instruction_is_the_objective_and_the_gripper_has_its_own_text():
     env = gym.make("miga/ToolHandle-v0", platform="ur10", gripper="robotiq_3f", obs_type="state")
     env.reset(seed=0)
     u = env.unwrapped
-    assert u.category == "semantic" and "3-finger" in u.task_description and "handle" in u.task_description
+    assert u.category == "semantic" and "handle" in u.task_description
+    assert "finger" not in u.task_description and "Robotiq" not in u.task_description
+    assert "Robotiq 3-finger" in u.gripper_description and "handle" in u.gripper_description
     env.close()
 
 

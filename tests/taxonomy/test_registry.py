@@ -118,3 +118,18 @@ def test_index_map_maps_by_name_and_rejects_unknown():
     assert index_map(["b", "a"], ["a", "b", "c"]) == [1, 0]
     with pytest.raises(TaxonomyError, match=r"\['z'\] are not in the target vocabulary"):
         index_map(["a", "z"], ["a", "b"], kind="gripper instance")
+
+
+def test_substep_vocabulary_is_append_only_and_described():
+    """Indices keep their meaning: the first labels stay where they were; every label is described."""
+    tax = load_taxonomy(use_env=False)
+    vocab = tax.substep_vocabulary()
+    first = ["unsegmented", "injected_drop", "early_release", "approach", "descend", "grasp", "lift", "hold"]
+    assert vocab[: len(first)] == first
+    assert len(set(vocab)) == len(vocab)
+    assert {"seal", "push_to_edge", "draw_out", "return_home"} <= set(vocab)  # expert labels
+    descriptions = tax.substep_descriptions()
+    assert list(descriptions) == vocab
+    assert all(d.strip() for d in descriptions.values()), [
+        k for k, d in descriptions.items() if not d.strip()
+    ]

@@ -59,6 +59,11 @@ types; it runs at the start of every episode and may read privileged state throu
             Hold("hold", 20, grip=+1),
         ]
 
+Every phase label a strategy can emit must be a label of the sub-step vocabulary,
+``miga_taxonomy.default_taxonomy().substep_vocabulary()`` (the ``[substep.<label>]`` entries of
+the taxonomy file; append a new label there with a generic description): datasets store
+``substep_index`` as an index into that vocabulary.
+
 Phases (:mod:`miga_envs.experts.base`):
 
 - :class:`MoveTo` ``(label, pos, rot=None, grip=-1, *, speed, rot_speed, tol, rot_tol, settle,

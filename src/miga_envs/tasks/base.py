@@ -20,6 +20,7 @@ Register a task with :func:`miga_envs.registration.register_task` (a class decor
 
 from __future__ import annotations
 
+import string
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
@@ -104,8 +105,13 @@ class Task:
     category: ClassVar[str] = "flat"
     #: gripper types that can do the task (``None``: every type of the taxonomy)
     gripper_types: ClassVar[tuple[str, ...] | None] = None
-    #: language templates; ``{gripper}`` is the gripper phrase, ``{gripper_type}`` its type
-    instruction_templates: ClassVar[tuple[str, ...]] = ("pick up the object with the {gripper}",)
+    #: the objective in words, gripper-agnostic (what LeRobot feeds a policy as ``task``): no
+    #: gripper name, type or strategy, no ``{...}`` placeholders; one is drawn per episode
+    instruction_templates: ClassVar[tuple[str, ...]] = ("pick up the object",)
+    #: gripper type -> how a gripper of that type does the task, as a verb phrase ("seal on the
+    #: case's top face and lift it"); :meth:`gripper_description` prefixes the gripper. A type
+    #: without an entry gets a generic phrase built from the objective.
+    gripper_instructions: ClassVar[dict[str, str]] = {}
     #: the object must rise this far above its rest height (metres)
     success_height: ClassVar[float] = 0.15
     max_episode_steps: ClassVar[int] = 200
@@ -131,16 +137,60 @@ class Task:
     def gym_id(cls) -> str:
         return f"miga/{cls.name}-v{cls.version}"
 
-    def instruction(self, gripper: str, rng: np.random.Generator | None = None) -> str:
-        """The gripper-specific language instruction (a template picked with ``rng``)."""
+    @classmethod
+    def check_language(cls) -> None:
+        """Refuse language that would leak the gripper into the objective (``ValueError``).
+
+        ``instruction_templates`` must be non-empty plain strings without ``{...}`` fields (the
+        objective names no gripper); ``gripper_instructions`` may only name taxonomy types.
+        """
+        templates = cls.instruction_templates
+        if not templates or not all(isinstance(t, str) and t.strip() for t in templates):
+            raise ValueError(
+                f"task {cls.name!r}: instruction_templates must be non-empty strings, got {templates!r}"
+            )
+        for t in templates:
+            fields = [f for _, f, _, _ in string.Formatter().parse(t) if f is not None]
+            if fields:
+                raise ValueError(
+                    f"task {cls.name!r}: instruction template {t!r} has placeholders {fields}; the "
+                    "objective must be gripper-agnostic (put gripper-specific wording in "
+                    "`gripper_instructions`, keyed by gripper type)"
+                )
+        known = default_taxonomy().type_names
+        bad = [k for k in cls.gripper_instructions if k not in known]
+        if bad:
+            raise ValueError(
+                f"task {cls.name!r}: gripper_instructions name unknown gripper types {bad}; "
+                f"known: {', '.join(known)}"
+            )
+        empty = [k for k, v in cls.gripper_instructions.items() if not isinstance(v, str) or not v.strip()]
+        if empty:
+            raise ValueError(f"task {cls.name!r}: gripper_instructions of {empty} must be non-empty strings")
+
+    def instruction(self, rng: np.random.Generator | None = None) -> str:
+        """The objective, the same for every gripper (a template drawn with ``rng``, else the first)."""
         templates = self.instruction_templates
-        template = (
-            templates[int(rng.integers(len(templates)))]
-            if rng is not None and len(templates) > 1
-            else templates[0]
-        )
-        gtype = default_taxonomy().type_of(gripper)
-        return template.format(gripper=gripper_phrase(gripper), gripper_type=gtype.replace("_", " "))
+        if rng is None or len(templates) == 1:
+            return templates[0]
+        return templates[int(rng.integers(len(templates)))]
+
+    def gripper_description(self, gripper: str) -> str:
+        """The gripper-specific language of the (gripper, task) pair.
+
+        ``"use the <instance description> to <type's way of doing the task>"``, e.g. "use the
+        single vacuum suction cup for the UR10 to seal on the case's top face and lift it
+        straight up off the stand". Types without a ``gripper_instructions`` entry get the type's
+        taxonomy description and the objective (so does an instance without a description).
+        Deterministic: one text per (gripper, task).
+        """
+        tax = default_taxonomy()
+        gtype = tax.type_of(gripper)
+        phrase = gripper_phrase(gripper)
+        how = self.gripper_instructions.get(gtype)
+        if how is None or not tax.instance(gripper).description:
+            phrase = f"{phrase} ({tax.gripper_type(gtype).description or gtype.replace('_', ' ')})"
+        return f"use the {phrase} to {how or self.instruction_templates[0]}"
 
     # --- model building ------------------------------------------------------------------------
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
@@ -223,7 +273,7 @@ class Task:
 
 
 def gripper_phrase(instance: str) -> str:
-    """How instructions name a gripper: its taxonomy description without the article."""
+    """How language names a gripper: its taxonomy description without the article."""
     desc = default_taxonomy().instance(instance).description or instance.replace("_", " ")
     for article in ("the ", "a ", "an "):
         if desc.lower().startswith(article):

@@ -301,9 +301,16 @@ class WallSlot(LiftHoldTask):
     hold_steps = 10
     target = "object"
     instruction_templates = (
-        "take the long box out of the slot between the walls with the {gripper}",
-        "using the {gripper}, get the box out from between the two walls and lift it",
+        "take the long box out of the slot between the walls",
+        "get the box out from between the two walls and lift it",
     )
+    gripper_instructions = {
+        **dict.fromkeys(
+            ("parallel_jaw", "three_finger"),
+            "push the box out of the slot's open end with the closed fingers, then pinch it in the open and lift it",
+        ),
+        "suction": "seal on the box's top face between the walls and lift it straight out",
+    }
 
     WALL_HALF_HEIGHT = 0.03
     WALL_HALF_THICK = 0.006
@@ -409,9 +416,16 @@ class NarrowBin(LiftHoldTask):
     max_episode_steps = 250
     hold_steps = 10
     instruction_templates = (
-        "lift the box out of the narrow bin with the {gripper}",
-        "using the {gripper}, pick the box up out of the tight bin",
+        "lift the box out of the narrow bin",
+        "pick the box up out of the tight bin",
     )
+    gripper_instructions = {
+        **dict.fromkeys(
+            ("parallel_jaw", "soft"),
+            "turn the closing axis along the bin, reach down into the gaps at the box's ends, close on it and lift it out",
+        ),
+        "suction": "seal on the box's top face inside the bin and lift it straight out",
+    }
 
     WALL_HALF_THICK = 0.006
 
@@ -514,9 +528,16 @@ class LowShelf(LiftHoldTask):
     max_episode_steps = 300
     hold_steps = 10
     instruction_templates = (
-        "pull the box out from under the low shelf and lift it with the {gripper}",
-        "using the {gripper}, retrieve the box from under the shelf",
+        "pull the box out from under the low shelf and lift it",
+        "retrieve the box from under the shelf",
     )
+    gripper_instructions = {
+        **dict.fromkeys(
+            ("parallel_jaw", "soft"),
+            "come in from the side with the tcp horizontal, grasp across the box, draw it out from under the shelf and lift it",
+        ),
+        "suction": "seal on the box's front face from the side with the tcp horizontal, draw it out from under the shelf and lift it",
+    }
 
     BOARD_HALF = (0.10, 0.15, 0.008)
     POST_HALF = (0.02, 0.01)

@@ -261,10 +261,17 @@ class FlatCase(LiftHoldTask):
     category = "flat"
     gripper_types = ("parallel_jaw", "three_finger", "suction", "dexterous")
     instruction_templates = (
-        "pick up the flat case lying on the stand with the {gripper}",
-        "lift the DVD case off the stand using the {gripper}",
-        "use the {gripper} to take the thin case from the stand",
+        "pick up the flat case lying on the stand",
+        "lift the DVD case off the stand",
+        "take the thin case from the stand",
     )
+    gripper_instructions = {
+        "suction": "seal on the case's top face and lift it straight up off the stand",
+        **dict.fromkeys(
+            ("parallel_jaw", "three_finger", "dexterous"),
+            "push the case over the stand's edge, then pinch the overhang from the side and lift it",
+        ),
+    }
     success_height = 0.10
     hold_steps = 10
     max_episode_steps = 300
@@ -366,10 +373,18 @@ class FlatBall(LiftHoldTask):
     category = "flat"
     gripper_types = ("parallel_jaw", "three_finger", "soft", "dexterous")
     instruction_templates = (
-        "pick up the tennis ball with the {gripper}",
-        "lift the ball off the table using the {gripper}",
-        "grasp the ball with the {gripper} and raise it",
+        "pick up the tennis ball",
+        "lift the ball off the table",
+        "grasp the ball and raise it",
     )
+    gripper_instructions = {
+        "parallel_jaw": "pinch the ball between the jaws at its equator and lift it",
+        **dict.fromkeys(
+            ("three_finger", "soft"),
+            "close the fingers around the ball from just above its equator and lift it",
+        ),
+        "dexterous": "cup the ball in the hand, palm above and fingers around it, and lift it",
+    }
     success_height = 0.12
     hold_steps = 10
     max_episode_steps = 160
@@ -480,9 +495,17 @@ class FlatCan(LiftHoldTask):
     category = "flat"
     gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
     instruction_templates = (
-        "pick up the can lying on its side with the {gripper}",
-        "lift the fallen can using the {gripper}",
+        "pick up the can lying on its side",
+        "lift the fallen can",
     )
+    gripper_instructions = {
+        **dict.fromkeys(
+            ("parallel_jaw", "three_finger", "soft"),
+            "close across the can's diameter at its middle, the closing axis perpendicular to the can's axis, and lift it",
+        ),
+        "suction": "seal on the top line of the can's side and lift it",
+        "dexterous": "wrap the hand around the can's middle and lift it",
+    }
     success_height = 0.12
     hold_steps = 10
     max_episode_steps = 160

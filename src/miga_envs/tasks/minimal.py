@@ -25,7 +25,17 @@ class Minimal(Task):
     benchmark = False
     success_height = 0.15
     max_episode_steps = 200
-    instruction_templates = ("pick up the box with the {gripper}", "lift the box using the {gripper}")
+    instruction_templates = (
+        "pick up the box",
+        "lift the box",
+    )
+    gripper_instructions = {
+        "suction": "seal on the cube's top face and lift it",
+        **dict.fromkeys(
+            ("parallel_jaw", "three_finger", "soft", "dexterous"),
+            "close across the cube from above and lift it",
+        ),
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.center = layout.workspace_center

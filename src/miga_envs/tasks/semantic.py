@@ -90,9 +90,14 @@ class UprightCup(LiftHoldTask):
     tilt_limit_deg = 15.0
     RIM_HALF = 0.0125
     instruction_templates = (
-        "lift the full cup by its body with the {gripper}, keeping it upright and away from the rim",
-        "using the {gripper}, pick up the filled cup without spilling and without touching its rim",
+        "lift the full mug by its body, keeping it upright and away from the rim",
+        "pick up the filled mug without spilling and without touching its rim",
     )
+    gripper_instructions = {
+        "parallel_jaw": "come in from the side with the tcp horizontal, close across the mug's body and lift it slowly, upright",
+        "three_finger": "wrap the three fingers round the mug's body with the palm high above the rim and lift it slowly",
+        "soft": "straddle the mug from above, close the long soft fingers on its lower body and lift it slowly",
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.top_z = layout.table_top_z
@@ -209,9 +214,16 @@ class ToolHandle(LiftHoldTask):
     hold_steps = 10
     target = "tool"
     instruction_templates = (
-        "pick up the hammer by its handle with the {gripper}",
-        "using the {gripper}, lift the tool holding only its handle, not its head",
+        "pick up the hammer by its handle",
+        "lift the tool holding only its handle, not its head",
     )
+    gripper_instructions = {
+        **dict.fromkeys(
+            ("parallel_jaw", "three_finger"),
+            "close across the handle just short of the heavy head and lift the hammer",
+        ),
+        "suction": "seal on the handle's top face near, but off, the head and lift the hammer",
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.top_z = layout.table_top_z
@@ -298,9 +310,16 @@ class FragileBox(LiftHoldTask):
     hold_steps = 10
     target = "fragile"
     instruction_templates = (
-        "gently pick up the fragile egg box with the {gripper} without crushing it",
-        "using the {gripper}, lift the fragile box softly, do not squeeze it",
+        "gently pick up the fragile egg box without crushing it",
+        "lift the fragile box gently, do not squeeze it",
     )
+    gripper_instructions = {
+        **dict.fromkeys(
+            ("parallel_jaw", "three_finger"),
+            "close step by step until a light grip force is reached, then hold that command and lift the box",
+        ),
+        "soft": "close the compliant fingers at full pressure (they cannot squeeze hard enough to crush the box) and lift it",
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.top_z = layout.table_top_z

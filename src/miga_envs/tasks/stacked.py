@@ -80,9 +80,16 @@ class StackTop(_StaysPut, LiftHoldTask):
     category = "stacked"
     gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
     instruction_templates = (
-        "take the top box off the stack with the {gripper} without moving the others",
-        "using the {gripper}, lift the top box from the pile and leave the rest in place",
+        "take the top box off the stack without moving the others",
+        "lift the top box from the pile and leave the rest in place",
     )
+    gripper_instructions = {
+        "suction": "seal on the top box's top face and lift it off the stack",
+        **dict.fromkeys(
+            ("parallel_jaw", "three_finger", "soft", "dexterous"),
+            "close across the top box's narrow side, fingertips stopping above the middle box, and lift it off",
+        ),
+    }
     success_height = 0.12
     hold_steps = 10
     max_episode_steps = 160
@@ -189,9 +196,16 @@ class StackedBooks(_StaysPut, LiftHoldTask):
     category = "stacked"
     gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
     instruction_templates = (
-        "take the top book off the stack with the {gripper}",
-        "lift the thin book from the top of the pile using the {gripper}, leaving the rest",
+        "take the top book off the stack",
+        "lift the thin book from the top of the pile, leaving the rest",
     )
+    gripper_instructions = {
+        "suction": "seal on the top book's cover and lift it",
+        **dict.fromkeys(
+            ("parallel_jaw", "three_finger", "soft", "dexterous"),
+            "slide the top book over the stack's edge, then pinch the overhang from the side and lift it",
+        ),
+    }
     success_height = 0.10
     hold_steps = 10
     max_episode_steps = 300
@@ -331,9 +345,16 @@ class CoveredBox(LiftHoldTask):
     category = "stacked"
     gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
     instruction_templates = (
-        "uncover the box hidden under the board and pick it up with the {gripper}",
-        "get the box out from under the board using the {gripper}",
+        "uncover the box hidden under the board and pick it up",
+        "get the box out from under the board",
     )
+    gripper_instructions = {
+        "suction": "lift the board off by its centre, drop it beside the stand, then seal on the box's top and lift it",
+        **dict.fromkeys(
+            ("parallel_jaw", "three_finger", "soft", "dexterous"),
+            "pinch the board's overhanging edge from the side, draw it off, then pick the box from above",
+        ),
+    }
     success_height = 0.12
     hold_steps = 10
     max_episode_steps = 320
