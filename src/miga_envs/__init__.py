@@ -8,6 +8,12 @@
     env = gym.make("miga/Minimal-v0", platform="franka_panda", gripper="franka_hand",
                    image_size=128, render_mode="rgb_array")
     miga_envs.list_tasks()   # [{"name": "Minimal", "id": "miga/Minimal-v0", ...}, ...]
+    obs, info = env.reset(seed=0)
+    expert = miga_envs.make_expert(env, noise=0.0, seed=0)   # scripted demonstrations
+
+Misuse raises a :class:`MigaEnvError` (a ``gymnasium.error.Error``): :class:`ResetNeededError`
+for ``step()`` before ``reset()``, :class:`InvalidActionError` (also a ``ValueError``) for an
+action that is not 7 finite real numbers; both before the simulation moves.
 """
 
 import os as _os
@@ -17,9 +23,19 @@ _os.environ.setdefault("MUJOCO_GL", "egl")
 _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
 
 from miga_envs import tasks as _tasks
+from miga_envs.errors import InvalidActionError, MigaEnvError, ResetNeededError
 from miga_envs.registration import get_task_class, list_tasks, register_task
 
-__all__ = ["MigaEnv", "get_task_class", "list_tasks", "register_task"]
+__all__ = [
+    "InvalidActionError",
+    "MigaEnv",
+    "MigaEnvError",
+    "ResetNeededError",
+    "get_task_class",
+    "list_tasks",
+    "make_expert",
+    "register_task",
+]
 
 
 def __getattr__(name: str):
@@ -33,6 +49,10 @@ def __getattr__(name: str):
 
         return make_expert
     raise AttributeError(f"module 'miga_envs' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
 
 
 del _tasks

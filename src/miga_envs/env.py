@@ -11,6 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from miga_envs.control import ACTION_HIGH, ACTION_LOW, DiffIKController, IKConfig, mat_to_axis_angle
+from miga_envs.errors import InvalidActionError, ResetNeededError
 from miga_envs.grippers.base import Gripper
 from miga_envs.registration import get_task_class
 from miga_envs.rendering import RGBDRenderer
@@ -33,6 +34,56 @@ RAMP = 1.0
 HOME_TCP_MAT = np.diag([1.0, -1.0, -1.0])
 #: extra seed word of the instruction-template generator (independent of the objects' stream)
 LANGUAGE_STREAM = 0x1A6E
+#: numpy dtype kinds an action may have (float, signed and unsigned int) and the names of the others
+_ACTION_KINDS = "fiu"
+_KIND_NAMES = {
+    "b": "bool",
+    "c": "complex",
+    "U": "string",
+    "S": "bytes",
+    "O": "object",
+    "M": "datetime",
+    "m": "timedelta",
+    "V": "structured",
+}
+_VALID_ACTION = (
+    "valid: 7 finite real numbers (a float or int array of shape (7,), a list or a tuple), "
+    "e.g. np.zeros(7, np.float32)"
+)
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def action_array(action: Any) -> np.ndarray:
+    """``action`` as a float64 ``(7,)`` array, or :class:`InvalidActionError` naming what is wrong.
+
+    Accepted: float or int arrays of shape ``(7,)``, lists and tuples of 7 real numbers.
+    Refused (before anything is cast, so numpy never warns): complex, bool, string, bytes, object
+    and other non-numeric dtypes, ragged sequences, any other shape, NaN and inf.
+    """
+    unchanged = "the simulation state was left unchanged"
+    try:
+        a = np.asarray(action)
+    except (ValueError, TypeError) as err:
+        raise InvalidActionError(
+            f"action {_short(action)} is not an array ({err}); {_VALID_ACTION}; {unchanged}"
+        ) from err
+    if a.dtype.kind not in _ACTION_KINDS:
+        kind = _KIND_NAMES.get(a.dtype.kind, a.dtype.kind)
+        raise InvalidActionError(
+            f"action {_short(action)} has a {kind} dtype ({a.dtype}); {_VALID_ACTION}; {unchanged}"
+        )
+    if a.shape != (7,):
+        raise InvalidActionError(
+            f"action {_short(action)} has shape {a.shape}, not (7,); {_VALID_ACTION}; {unchanged}"
+        )
+    a = a.astype(np.float64)
+    if not np.all(np.isfinite(a)):
+        raise InvalidActionError(f"action {a.tolist()} contains NaN or inf; {_VALID_ACTION}; {unchanged}")
+    return a
 
 
 def _make_gripper(gripper: str | Gripper) -> Gripper:
@@ -68,8 +119,11 @@ class MigaEnv(gym.Env):
     ``Box(7,)``, float32: eef delta position in the world frame (3, metres, bounded by +-0.05 per
     step), eef delta rotation as a world-frame axis-angle (3, radians, +-0.3 per step), gripper
     command in [-1, 1] (-1 open / release, +1 close / suction on; each gripper maps it to its
-    actuators). Out-of-range actions are clipped to the box; NaN or inf raise ``ValueError``
-    without touching the simulation.
+    actuators). A list or tuple of 7 numbers, or any float / int array of shape ``(7,)``, is
+    accepted; out-of-range actions are clipped to the box. NaN or inf, another shape, or a
+    complex, bool, string or object dtype raise :class:`~miga_envs.errors.InvalidActionError`
+    (a ``ValueError``) without touching the simulation; so does ``step()`` before the first
+    ``reset()`` (:class:`~miga_envs.errors.ResetNeededError`, gymnasium's ``ResetNeeded``).
 
     | index | meaning | low | high |
     |---|---|---|---|
@@ -291,6 +345,7 @@ class MigaEnv(gym.Env):
         self._frames: dict | None = None  # last rendered frames, valid for self._frame_step
         self._frame_step = -1
         self._steps = 0
+        self._needs_reset = True  # step() refuses to run until the first reset()
         self._last_info: dict = {}
 
     # --- properties for experts and tools -------------------------------------------------------
@@ -339,18 +394,18 @@ class MigaEnv(gym.Env):
             self._language_rng = np.random.default_rng()
         self.task_description = self.task_def.instruction(self._language_rng)
         self._steps = 0
+        self._needs_reset = False
         self._frames, self._frame_step = None, -1
         info = self._info()
         return self._obs(), info
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (7,):
-            raise ValueError(f"action must have shape (7,), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(
-                f"action contains NaN or inf: {a.tolist()}; the simulation state was left unchanged"
+        if self._needs_reset:
+            raise ResetNeededError(
+                f"{type(self).__name__}.step() before reset(): call env.reset(seed=...) first "
+                "(nothing was stepped; the simulation state was left unchanged)"
             )
+        a = action_array(action)
         a = np.clip(a, self.action_space.low, self.action_space.high)
         bad_before = int(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
         self._control_step(a)

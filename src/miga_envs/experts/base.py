@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from miga_envs.errors import MigaEnvError
 from miga_envs.experts.primitives import (
     GripperProfile,
     delta_action,
@@ -40,7 +41,7 @@ ROT_NOISE_STD = 0.01
 Target = np.ndarray | Sequence[float] | Callable[["Expert"], Any]
 
 
-class ExpertError(ValueError):
+class ExpertError(MigaEnvError, ValueError):
     """Bad expert request (no strategy for a task / gripper type, unknown failure mode, ...)."""
 
 
