@@ -18,10 +18,16 @@ from lerobot_gvla.miga.metadata import MigaMetadata
 from lerobot_gvla.miga.schema import GRIPPER_KEYS, MigaFormatError
 from lerobot_gvla.miga.scripts.import_published import main as import_main
 from lerobot_gvla.miga.validate import validate_dataset
+from miga_taxonomy import default_taxonomy, feature_vocabulary
 
 GRIPPER_MAP = {
     "0": {"platform": "franka_panda", "type": "parallel_jaw", "instance": "franka_hand"},
-    "3": {"platform": "ur10", "type": "suction", "instance": "ur10_suction_cup"},
+    "3": {
+        "platform": "ur10",
+        "type": "suction",
+        "instance": "ur10_suction_cup",
+        "description": "the UR10's suction cup, used from above",
+    },
 }
 EPISODES = [
     (0, 5, "pick up the dvd case"),
@@ -127,8 +133,16 @@ def _check_imported(root: Path, src_frames_tol: float = 0.5):
     assert [e.platform for e in meta.episodes] == ["franka_panda", "ur10", "franka_panda"]
     assert all(e.origin == "imported" and e.success for e in meta.episodes)
     assert [e.task for e in meta.episodes] == [t for *_, t in EPISODES]
-    assert meta.info.vocabulary["type"] == ["parallel_jaw", "suction"]
+    # the whole taxonomy's vocabulary, stored in the features (read with plain LeRobot)
     ds = LeRobotDataset("me/imported", root=root, video_backend="pyav")
+    assert feature_vocabulary(ds.meta.features) == default_taxonomy().vocabulary() == meta.vocabulary
+    # the gripper-specific text: the map's description, else the taxonomy's; the task is untouched
+    franka = default_taxonomy().instance("franka_hand").description
+    assert [e.gripper_description for e in meta.episodes] == [
+        franka,
+        "the UR10's suction cup, used from above",
+        franka,
+    ]
     i = 0
     for ep, (_, n, _) in enumerate(EPISODES):
         for fr in _frames(ep, n):
@@ -137,7 +151,7 @@ def _check_imported(root: Path, src_frames_tol: float = 0.5):
             np.testing.assert_array_equal(item["action"].numpy(), fr["actions"])
             front = item["observation.images.front"].numpy().transpose(1, 2, 0) * 255
             assert np.abs(front - fr["image"]).mean() < 8.0
-            inst = meta.info.vocabulary["instance"][int(item[GRIPPER_KEYS["instance"]])]
+            inst = feature_vocabulary(ds.meta.features)["instance"][int(item[GRIPPER_KEYS["instance"]])]
             assert inst == meta.episodes[ep].instance
             i += 1
 
@@ -273,7 +287,9 @@ def test_import_failure_midway_leaves_nothing(published, gmap, tmp_path, monkeyp
 def test_gripper_map_parse_errors(tmp_path):
     for raw, message in (
         ({"x": GRIPPER_MAP["0"]}, "not an integer gripper_id"),
-        ({"0": {"platform": "franka_panda"}}, "must map to exactly"),
+        ({"0": {"platform": "franka_panda"}}, "must map to"),
+        ({"0": {**GRIPPER_MAP["0"], "colour": "red"}}, "must map to"),
+        ({"0": {**GRIPPER_MAP["0"], "description": ""}}, "description must be a non-empty string"),
         ({}, "expected a JSON object"),
         ({"0": {**GRIPPER_MAP["0"], "platform": "robot_x"}}, "unknown platform 'robot_x'"),
     ):

@@ -14,6 +14,7 @@ from lerobot_gvla.miga.metadata import MigaMetadata
 from lerobot_gvla.miga.schema import GRIPPER_KEYS, SUBSTEP_KEY, depth_key, rgb_key
 from lerobot_gvla.miga.sources import Cell, EpisodeSpec, make_source
 from lerobot_gvla.miga.validate import validate_dataset
+from miga_taxonomy import default_taxonomy, feature_vocabulary, vocabulary_names
 
 
 def _replay(plan, ep):
@@ -29,7 +30,10 @@ def _replay(plan, ep):
 
 
 def _compare(ds, meta, plan, rgb_tol: float):
-    info = meta.info
+    # the vocabularies of record, read from the features with plain LeRobot
+    vocab = feature_vocabulary(ds.meta.features)
+    substeps = vocabulary_names(ds.meta.features[SUBSTEP_KEY])
+    assert vocab == meta.vocabulary and substeps == meta.substep_vocabulary
     start = 0
     for ep in meta.episodes:
         episode, frames = _replay(plan, ep)
@@ -45,9 +49,9 @@ def _compare(ds, meta, plan, rgb_tol: float):
                 np.testing.assert_array_equal(
                     item["observation.environment_state"].numpy(), fr.environment_state
                 )
-            assert info.substep_vocabulary[int(item[SUBSTEP_KEY])] == fr.substep
+            assert substeps[int(item[SUBSTEP_KEY])] == fr.substep
             for level in ("platform", "type", "instance"):
-                assert info.vocabulary[level][int(item[GRIPPER_KEYS[level]])] == getattr(ep, level)
+                assert vocab[level][int(item[GRIPPER_KEYS[level]])] == getattr(ep, level)
             assert item["task"] == ep.task
             for cam, img in fr.images.items():
                 got = (item[rgb_key(cam)].numpy().transpose(1, 2, 0) * 255).astype(np.float64)
@@ -73,12 +77,17 @@ def test_generated_roundtrip_with_plain_lerobot(synth_dataset):
     assert ds.meta.features[depth_key("front")]["info"]["depth_unit"] == "m"
     assert tuple(ds.meta.features[rgb_key("front")]["shape"]) == (IMAGE_SIZE, IMAGE_SIZE, 3)
     # metadata API
-    assert meta.info.format_version == "1.0"
-    assert meta.info.vocabulary == {
-        "platform": ["franka_panda"],
-        "type": ["parallel_jaw", "suction"],
-        "instance": ["franka_hand", "ur10_suction_cup"],
-    }
+    assert meta.info.format_version == "2.0"
+    tax = default_taxonomy()
+    # the whole taxonomy's vocabularies, in the features and in the miga.json cache
+    assert meta.vocabulary == tax.vocabulary() == meta.info.vocabulary
+    assert meta.substep_vocabulary == tax.substep_vocabulary() == meta.info.substep_vocabulary
+    assert ds.meta.features[GRIPPER_KEYS["instance"]]["names"] == {"vocabulary": tax.vocabulary()["instance"]}
+    # the task is the objective only, the same for both grippers; the gripper text is its own field
+    assert {e.task for e in meta.episodes} == {"lift the box"}
+    descs = {e.instance: e.gripper_description for e in meta.episodes}
+    assert descs["franka_hand"] != descs["ur10_suction_cup"]
+    assert tax.instance("ur10_suction_cup").description in descs["ur10_suction_cup"]
     assert (
         meta.info.descriptor("ur10_suction_cup")[-1] == 0.0 and len(meta.info.descriptor("franka_hand")) == 8
     )

@@ -12,10 +12,12 @@ from miga_testlib import leftovers, make_plain_dataset, synthetic_plan, tree_dig
 from lerobot_gvla.miga import tagger
 from lerobot_gvla.miga.aggregate import aggregate_miga
 from lerobot_gvla.miga.metadata import MigaMetadata, read_miga_info
-from lerobot_gvla.miga.schema import GRIPPER_KEYS, SUBSTEP_KEY, MigaFormatError
+from lerobot_gvla.miga.repair import repair_dataset
+from lerobot_gvla.miga.schema import GRIPPER_KEYS, GRIPPER_LEVELS, SUBSTEP_KEY, MigaFormatError
 from lerobot_gvla.miga.scripts.merge import main as merge_main
 from lerobot_gvla.miga.scripts.tag import main as tag_main
 from lerobot_gvla.miga.validate import validate_dataset
+from miga_taxonomy import default_taxonomy, feature_vocabulary
 
 
 @pytest.fixture
@@ -56,81 +58,143 @@ def test_tag_makes_miga(two_tagged):
         assert validate_dataset(root) == [], root
         assert leftovers(root, "x") == [] and not (root / tagger.STAGING).exists()
     meta = MigaMetadata("me/b", root=b)
-    assert meta.info.vocabulary == {
-        "platform": ["ur10"],
-        "type": ["suction"],
-        "instance": ["ur10_suction_cup"],
-    }
+    tax = default_taxonomy()
+    # the whole taxonomy's vocabularies, in the features: both tags have identical features
+    assert meta.vocabulary == tax.vocabulary() and meta.substep_vocabulary == tax.substep_vocabulary()
+    assert _features(a) == _features(b)
     assert all(
         e.origin == "tagged" and e.strategy == "top_suction" and e.category == "flat" for e in meta.episodes
     )
+    # the LeRobot task stays the recording's instruction; the gripper text is its own column
+    assert {e.task for e in meta.episodes} == {"lift the plate"}
+    assert {e.gripper_description for e in meta.episodes} == {tax.instance("ur10_suction_cup").description}
     assert meta.info.cameras == ["front"] and meta.info.depth_cameras == []
     ds = LeRobotDataset("me/b", root=b, video_backend="pyav")
     item = ds[5]
-    assert int(item[GRIPPER_KEYS["instance"]]) == 0 and int(item[SUBSTEP_KEY]) == 0
-    assert meta.info.substep_vocabulary == ["unsegmented"]
+    vocab = feature_vocabulary(ds.meta.features)
+    assert vocab["instance"][int(item[GRIPPER_KEYS["instance"]])] == "ur10_suction_cup"
+    assert vocab["platform"][int(item[GRIPPER_KEYS["platform"]])] == "ur10"
+    assert int(item[GRIPPER_KEYS["instance"]]) == tax.instance_index("ur10_suction_cup") != 0
+    assert meta.substep_vocabulary[int(item[SUBSTEP_KEY])] == "unsegmented"
+
+
+def _features(root: Path) -> dict:
+    return json.loads((root / "meta" / "info.json").read_text())["features"]
+
+
+def _names_per_frame(root: Path) -> list[tuple[int, str, str, str]]:
+    """(episode, platform, type, instance) of every frame, read with plain LeRobot only."""
+    from lerobot.datasets import LeRobotDataset
+
+    ds = LeRobotDataset("x/any", root=root, video_backend="pyav")
+    vocab = feature_vocabulary(ds.meta.features)
+    table = ds.hf_dataset.with_format(None)
+    return [
+        (
+            int(row["episode_index"]),
+            *(vocab[lv][int(np.asarray(row[GRIPPER_KEYS[lv]]).reshape(-1)[0])] for lv in GRIPPER_LEVELS),
+        )
+        for row in table
+    ]
+
+
+def test_lerobot_aggregate_of_tagged_datasets_keeps_each_gripper(two_tagged, tmp_path):
+    """LeRobot's own aggregate_datasets, no MiGA code: every frame keeps its episode's gripper."""
+    from lerobot.datasets.aggregate import aggregate_datasets
+
+    a, b = two_tagged
+    out = tmp_path / "lerobot_merged"
+    aggregate_datasets(repo_ids=["me/a", "me/b"], aggr_repo_id="me/m", roots=[a, b], aggr_root=out)
+    frames = _names_per_frame(out)
+    assert len(frames) == 2 * 5 + 3 * 4
+    assert frames[:10] == [(e, "xarm7", "parallel_jaw", "robotiq_2f85") for e in (0,) * 5 + (1,) * 5]
+    assert {f[1:] for f in frames[10:]} == {("ur10", "suction", "ur10_suction_cup")}
+    assert {f[0] for f in frames[10:]} == {2, 3, 4}
+    # the episode columns survive and agree with the frames; only meta/miga.json is gone
+    problems = [str(p) for p in validate_dataset(out)]
+    assert (
+        len(problems) == 1
+        and problems[0].startswith("meta/miga.json: missing")
+        and "miga-repair" in problems[0]
+    )
+    report = repair_dataset(out)
+    assert report.changed and report.lost == []
+    assert validate_dataset(out) == []
+    meta = MigaMetadata("me/m", root=out)
+    assert [e.instance for e in meta.episodes] == ["robotiq_2f85"] * 2 + ["ur10_suction_cup"] * 3
+    assert [e.strategy for e in meta.episodes] == ["demonstration"] * 2 + ["top_suction"] * 3
 
 
 def test_tagged_datasets_merge_by_name(two_tagged, tmp_path, capsys):
-    from lerobot.datasets import LeRobotDataset
-
     a, b = two_tagged
     out = tmp_path / "merged"
     assert merge_main(["--repo_id", "me/merged", "--root", str(out), "--sources", f"[{a},{b}]"]) == 0
     meta = MigaMetadata("me/merged", root=out)
-    # gripper vocabularies merged by name, in taxonomy order (ur10 before xarm7, parallel_jaw before suction)
-    assert meta.info.vocabulary == {
-        "platform": ["ur10", "xarm7"],
-        "type": ["parallel_jaw", "suction"],
-        "instance": ["robotiq_2f85", "ur10_suction_cup"],
-    }
+    assert meta.vocabulary == default_taxonomy().vocabulary() == meta.info.vocabulary
     assert [e.instance for e in meta.episodes] == ["robotiq_2f85"] * 2 + ["ur10_suction_cup"] * 3
-    ds = LeRobotDataset("me/merged", root=out, video_backend="pyav")
-    assert len(ds) == 2 * 5 + 3 * 4
-    for i in range(len(ds)):
-        item = ds[i]
-        ep = meta.episodes[int(item["episode_index"])]
-        for level in ("platform", "type", "instance"):
-            assert meta.info.vocabulary[level][int(item[GRIPPER_KEYS[level]])] == getattr(ep, level)
-    # remapped statistics are consistent with the data (validate checks min / max / mean)
-    stats = json.loads((out / "meta" / "stats.json").read_text())
-    assert stats[GRIPPER_KEYS["platform"]]["min"] == [0.0] and stats[GRIPPER_KEYS["platform"]]["max"] == [1.0]
+    frames = _names_per_frame(out)
+    assert len(frames) == 2 * 5 + 3 * 4
+    for e, platform, gtype, instance in frames:
+        ep = meta.episodes[e]
+        assert (platform, gtype, instance) == (ep.platform, ep.type, ep.instance)
+    # statistics are consistent with the data (validate checks min / max / mean)
+    assert validate_dataset(out) == []
 
 
-def test_generated_datasets_with_other_vocabularies_merge(tmp_path, synth_dataset):
-    """Sub-step and gripper indices are rewritten where the merged vocabulary moved them."""
-    from lerobot.datasets import LeRobotDataset
+USER_GRIPPER = """
+[gripper_instance.{name}]
+type = "parallel_jaw"
+description = "{name}, a user's own two-finger gripper"
+finger_count = 2
+dof = 1
+max_aperture_m = 0.05
+mass_kg = 0.4
+max_force_n = 40.0
+contact = "friction"
+"""
+
+
+def test_datasets_with_user_grippers_merge_by_name(tmp_path, monkeypatch):
+    """Different vocabularies (user grippers through MIGA_TAXONOMY_PATH): LeRobot's own feature
+    check refuses them; miga-merge reconciles them by name, moving indices where needed."""
+    from lerobot.datasets.aggregate import aggregate_datasets
 
     from lerobot_gvla.miga.generate import generate
 
-    root_a, _ = synth_dataset  # franka_hand + ur10_suction_cup on franka_panda
-    plan_b = synthetic_plan(
-        "test/b",
-        grippers=["robotiq_2f85"],
-        platforms=["ur5"],
-        episodes_per_cell=2,
-        episodes_per_part=2,
-        failure_rate=0.0,
-        seed=11,
-    )
-    root_b = tmp_path / "b"
-    generate(plan_b, root_b, num_workers=0, progress=False)
-    info_b = read_miga_info(root_b)
-    out = aggregate_miga([root_b, root_a], "test/merged", tmp_path / "merged")
-    assert validate_dataset(out) == []
-    meta = MigaMetadata("test/merged", root=out)
-    assert meta.info.vocabulary["instance"] == ["franka_hand", "robotiq_2f85", "ur10_suction_cup"]
-    assert meta.info.vocabulary["platform"] == ["franka_panda", "ur5"]
-    ds = LeRobotDataset("test/merged", root=out, video_backend="pyav")
-    src_b = LeRobotDataset("test/b", root=root_b, video_backend="pyav")
-    for i in range(len(src_b)):  # b's frames come first: same sub-step names, new indices
-        got, ref = ds[i], src_b[i]
-        assert (
-            meta.info.substep_vocabulary[int(got[SUBSTEP_KEY])]
-            == info_b.substep_vocabulary[int(ref[SUBSTEP_KEY])]
+    roots = {}
+    for name in ("gripper_a", "gripper_b"):
+        user = tmp_path / f"{name}.toml"
+        user.write_text(USER_GRIPPER.format(name=name))
+        monkeypatch.setenv("MIGA_TAXONOMY_PATH", str(user))
+        plan = synthetic_plan(
+            f"test/{name}",
+            grippers=["franka_hand", name],
+            episodes_per_cell=1,
+            episodes_per_part=1,
+            failure_rate=0.0,
+            seed=11,
         )
-        assert meta.info.vocabulary["instance"][int(got[GRIPPER_KEYS["instance"]])] == "robotiq_2f85"
-        np.testing.assert_array_equal(got["observation.state"].numpy(), ref["observation.state"].numpy())
+        roots[name] = tmp_path / name
+        generate(plan, roots[name], num_workers=0, progress=False)
+        assert validate_dataset(roots[name]) == []
+    monkeypatch.delenv("MIGA_TAXONOMY_PATH")
+    a, b = roots["gripper_a"], roots["gripper_b"]
+    before_a, before_b = _names_per_frame(a), _names_per_frame(b)
+    # both put their own gripper at the same index: the raw indices alone would collide
+    assert feature_vocabulary(_features(a))["instance"].index("gripper_a") == feature_vocabulary(
+        _features(b)
+    )["instance"].index("gripper_b")
+    with pytest.raises(ValueError, match="Same features is expected"):
+        aggregate_datasets(repo_ids=["a", "b"], aggr_repo_id="ab", roots=[a, b], aggr_root=tmp_path / "lr")
+    out = aggregate_miga([a, b], "test/merged", tmp_path / "merged")
+    assert validate_dataset(out) == []
+    vocab = feature_vocabulary(_features(out))
+    assert vocab["instance"] == [*default_taxonomy().vocabulary()["instance"], "gripper_a", "gripper_b"]
+    offset = max(e for e, *_ in before_a) + 1
+    assert _names_per_frame(out) == before_a + [(e + offset, *rest) for e, *rest in before_b]
+    info = read_miga_info(out)
+    assert info.vocabulary == vocab and info.gripper_instances["gripper_b"]["max_force_n"] == 40.0
+    assert [s.name for s in tmp_path.iterdir() if "reconcile" in s.name] == []
 
 
 def test_merge_refuses_incompatible(two_tagged, synth_dataset, tmp_path):
@@ -241,6 +305,7 @@ def test_retag(tmp_path, capsys):
     )
     meta = MigaMetadata("me/ds", root=root)
     assert meta.episodes[0].instance == "soft_2f" and meta.episodes[0].type == "soft"
+    assert meta.episodes[0].gripper_description == default_taxonomy().instance("soft_2f").description
     assert validate_dataset(root) == []
     assert [h["instance"] for h in meta.info.provenance["tagged"]] == ["franka_hand", "soft_2f"]
 
@@ -273,3 +338,13 @@ def test_tag_native_recordings_with_images(tmp_path):
     assert tuple(item["observation.images.front"].shape) == (3, 48, 48)
     meta = MigaMetadata("me/recs", root=out)
     assert meta.info.vocabulary["instance"][int(item[GRIPPER_KEYS["instance"]])] == "soft_2f"
+
+
+def test_tag_gripper_description_flag(tmp_path):
+    root = make_plain_dataset(tmp_path / "ds", "me/ds", n_episodes=2, length=3, task="stack the cups")
+    args = ["--repo_id", "me/ds", "--root", str(root), "--platform", "ur5", "--gripper", "robotiq_2f85"]
+    assert tag_main([*args, "--gripper_description", "a Robotiq 2F-85 with soft finger pads"]) == 0
+    meta = MigaMetadata("me/ds", root=root)
+    assert [e.gripper_description for e in meta.episodes] == ["a Robotiq 2F-85 with soft finger pads"] * 2
+    assert [e.task for e in meta.episodes] == ["stack the cups"] * 2  # the instruction is untouched
+    assert validate_dataset(root) == []

@@ -64,7 +64,27 @@ def _swap_instance(values):
 
 CORRUPTIONS = {
     "no miga.json": (lambda r: (r / "meta" / "miga.json").unlink(), "meta/miga.json: missing"),
-    "format version": (miga_json(lambda d: d.update(format_version="2.0")), "is not supported"),
+    "format version": (miga_json(lambda d: d.update(format_version="3.0")), "is not supported"),
+    "older format": (
+        miga_json(lambda d: d.update(format_version="1.0")),
+        "is an older MiGA layout",
+    ),
+    "cached vocabulary differs": (
+        miga_json(lambda d: d["vocabulary"]["instance"].reverse()),
+        "its cached vocabulary",
+    ),
+    "cached sub-steps differ": (
+        miga_json(lambda d: d["substep_vocabulary"].pop()),
+        "its cached substep_vocabulary",
+    ),
+    "features hold no vocabulary": (
+        info_json(lambda d: d["features"][GRIPPER_KEYS["instance"]].update(names=["instance"])),
+        "feature 'observation.gripper.instance' has names ['instance'], which hold no vocabulary",
+    ),
+    "sub-step feature holds no vocabulary": (
+        info_json(lambda d: d["features"][SUBSTEP_KEY].update(names=["substep"])),
+        "hold no sub-step vocabulary",
+    ),
     "duplicate vocabulary": (
         miga_json(lambda d: d["vocabulary"]["instance"].append("franka_hand")),
         "has duplicate names",
@@ -104,7 +124,7 @@ CORRUPTIONS = {
     "episode count": (info_json(lambda d: d.update(total_episodes=7)), "total_episodes is 7"),
     "missing episode column": (
         lambda r: _edit_parquet(r, "meta/episodes", lambda t: t.drop_columns(["miga/success"])),
-        "missing per-episode column 'miga/success'",
+        "missing per-episode column(s) ['miga/success']",
     ),
     "success not a flag": (
         lambda r: _edit_parquet(
@@ -119,7 +139,7 @@ CORRUPTIONS = {
         "miga/success is None, expected a bool",
     ),
     "unknown instance name": (
-        episodes_col("miga/instance", lambda v: _first_episode(v, "shadow_hand")),
+        episodes_col("miga/instance", lambda v: _first_episode(v, "my_own_gripper")),
         "is not in vocabulary['instance']",
     ),
     "episode type mismatch": (
@@ -135,20 +155,21 @@ CORRUPTIONS = {
         "marked successful but has failure_mode",
     ),
     "instance index out of range": (
-        data_col(GRIPPER_KEYS["instance"], lambda v: [7, *v[1:]]),
-        "data episode 0 frame 0: observation.gripper.instance=7",
+        data_col(GRIPPER_KEYS["instance"], lambda v: [99, *v[1:]]),
+        "data episode 0 frame 0: observation.gripper.instance=99",
     ),
     "frames disagree with episode": (
         data_col(GRIPPER_KEYS["instance"], lambda v: [1] * len(v)),
-        "but the episode metadata says 'franka_hand'",
+        "observation.gripper.instance=1 reads 'robotiq_2f85' in the features' vocabulary but the episode's "
+        "miga/instance says 'franka_hand'",
     ),
     "identity changes in episode": (
         data_col(GRIPPER_KEYS["platform"], lambda v: [0, 0, 5, *v[3:]]),
         "changes inside the episode",
     ),
     "sub-step out of range": (
-        data_col(SUBSTEP_KEY, lambda v: [*v[:-1], 42]),
-        "substep_index=42 is outside substep_vocabulary",
+        data_col(SUBSTEP_KEY, lambda v: [*v[:-1], 999]),
+        "substep_index=999 is outside the sub-step vocabulary",
     ),
     "missing quantile": (
         stats_json(lambda d: d["observation.state"].pop("q50")),

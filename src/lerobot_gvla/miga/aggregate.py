@@ -1,20 +1,25 @@
-"""Merge MiGA datasets through LeRobot's own aggregation, vocabularies merged by name.
+"""Merge MiGA datasets through LeRobot's own aggregation; vocabularies reconciled by name.
 
-``lerobot.datasets.aggregate.aggregate_datasets`` copies data, videos and the episodes table
-(including its ``miga/...`` columns); it knows nothing of ``meta/miga.json``. This module checks
-compatibility up front, merges the vocabularies by name (gripper levels in taxonomy order, unknown
-names after them; sub-steps in order of first appearance), lets LeRobot aggregate into a staging
-folder, rewrites the index columns (``observation.gripper.*``, ``substep_index``) of every source
-whose indices moved, recomputes their statistics, writes the merged ``meta/miga.json`` and renames
-the result into place.
+Datasets written with the same taxonomy have identical features (the vocabularies live in the
+``names`` of ``observation.gripper.*`` and ``substep_index``), so LeRobot's
+``lerobot.datasets.aggregate.aggregate_datasets`` merges them correctly by itself and this module
+only adds the merged ``meta/miga.json`` (which LeRobot does not copy).
+
+Datasets with different vocabularies (e.g. one written with a user-added gripper through
+``MIGA_TAXONOMY_PATH``) are refused by LeRobot's feature check. :func:`aggregate_miga` reconciles
+them by name: the merged vocabulary lists every name (taxonomy order, then names the taxonomy
+lacks), each source whose vocabulary differs is staged as a copy with its index columns, their
+statistics and its features' ``names`` rewritten (videos linked, not copied), and LeRobot
+aggregates the staged copies. The result is renamed into place.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import shutil
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +29,14 @@ import pyarrow.parquet as pq
 
 from lerobot_gvla.miga.episodes import atomic_write_table, data_files, episode_files
 from lerobot_gvla.miga.metadata import MigaInfo, canonical_order, read_miga_info, write_miga_info
-from lerobot_gvla.miga.schema import GRIPPER_KEYS, GRIPPER_LEVELS, SUBSTEP_KEY, MigaFormatError
+from lerobot_gvla.miga.schema import (
+    GRIPPER_KEYS,
+    GRIPPER_LEVELS,
+    SUBSTEP_KEY,
+    MigaFormatError,
+    identity_features,
+    index_keys,
+)
 from lerobot_gvla.miga.writer import staging_path
 from miga_taxonomy import Taxonomy, default_taxonomy
 
@@ -46,30 +58,60 @@ def _as_sources(sources: Sequence[Source | str | os.PathLike]) -> list[Source]:
     return out
 
 
+def _vocab_of(info: MigaInfo) -> dict[str, list[str]]:
+    """Frame column -> vocabulary of one source."""
+    out = {GRIPPER_KEYS[level]: list(info.vocabulary[level]) for level in GRIPPER_LEVELS}
+    out[SUBSTEP_KEY] = list(info.substep_vocabulary)
+    return out
+
+
 def merge_infos(
     infos: Sequence[MigaInfo], taxonomy: Taxonomy | None = None
 ) -> tuple[MigaInfo, list[dict[str, np.ndarray]]]:
-    """The merged ``MigaInfo`` and, per source, old -> new index arrays by frame column."""
+    """The merged ``MigaInfo`` and, per source, old -> new index arrays by frame column.
+
+    Sources with one and the same vocabulary keep it (identity maps); otherwise the merged
+    vocabulary lists every name, those of the taxonomy in its order first.
+    """
     taxonomy = taxonomy or default_taxonomy()
     if not infos:
         raise MigaFormatError("nothing to merge: no source dataset given")
-    merged = MigaInfo()
-    merged.cameras = list(infos[0].cameras)
-    merged.depth_cameras = list(infos[0].depth_cameras)
-    for attr in ("state_layout", "action_layout", "cameras", "depth_cameras"):
+    for attr in ("state_layout", "action_layout", "cameras", "depth_cameras", "descriptor_fields"):
         values = {str(getattr(info, attr)) for info in infos}
         if len(values) > 1:
             raise MigaFormatError(f"cannot merge: the sources differ in {attr} ({sorted(values)})")
-    merged.state_layout, merged.action_layout = infos[0].state_layout, infos[0].action_layout
-    reference = {
-        "platform": taxonomy.platform_names,
-        "type": taxonomy.type_names,
-        "instance": taxonomy.instance_names,
-    }
-    for level in GRIPPER_LEVELS:
-        merged.vocabulary[level] = canonical_order(
-            (n for info in infos for n in info.vocabulary.get(level, [])), reference[level]
+    vocabs = [_vocab_of(info) for info in infos]
+    if all(v == vocabs[0] for v in vocabs):
+        vocabulary = dict(infos[0].vocabulary)
+        substeps = list(infos[0].substep_vocabulary)
+    else:
+        vocabulary = {
+            level: canonical_order(
+                (n for info in infos for n in info.vocabulary[level]), taxonomy.vocabulary()[level]
+            )
+            for level in GRIPPER_LEVELS
+        }
+        substeps = canonical_order(
+            (n for info in infos for n in info.substep_vocabulary), taxonomy.substep_vocabulary()
         )
+    # what the sources themselves say about each name (a user gripper the local taxonomy lacks)
+    known = MigaInfo()
+    for info in infos:
+        for attr in ("gripper_instances", "gripper_types", "platforms"):
+            dst = getattr(known, attr)
+            for name, entry in getattr(info, attr).items():
+                if name in dst and _differs(dst[name], entry):
+                    raise MigaFormatError(
+                        f"cannot merge: {attr[:-1].replace('_', ' ')} {name!r} is described differently "
+                        f"in two sources ({dst[name]} vs {entry})"
+                    )
+                dst.setdefault(name, entry)
+        for name, desc in info.substep_descriptions.items():
+            known.substep_descriptions.setdefault(name, desc)
+    merged = MigaInfo.for_vocabulary(vocabulary, substeps, taxonomy, known=known)
+    first = infos[0]
+    merged.cameras, merged.depth_cameras = list(first.cameras), list(first.depth_cameras)
+    merged.state_layout, merged.action_layout = first.state_layout, first.action_layout
     for info in infos:
         for task, dim in info.environment_state_dims.items():
             if merged.environment_state_dims.get(task, dim) != dim:
@@ -78,37 +120,11 @@ def merge_infos(
                     f"{merged.environment_state_dims[task]} in another"
                 )
             merged.environment_state_dims[task] = dim
-        for name in info.substep_vocabulary:
-            merged.add_substep(name, info.substep_descriptions.get(name))
-        for table, attr in (
-            (info.gripper_instances, "gripper_instances"),
-            (info.gripper_types, "gripper_types"),
-            (info.platforms, "platforms"),
-        ):
-            dst = getattr(merged, attr)
-            for name, entry in table.items():
-                if name in dst and _differs(dst[name], entry):
-                    raise MigaFormatError(
-                        f"cannot merge: {attr[:-1].replace('_', ' ')} {name!r} is described differently "
-                        f"in two sources ({dst[name]} vs {entry})"
-                    )
-                dst.setdefault(name, entry)
-        if info.descriptor_fields != merged.descriptor_fields:
-            raise MigaFormatError(
-                f"cannot merge: descriptor fields differ ({info.descriptor_fields} vs {merged.descriptor_fields})"
-            )
-    remaps = []
-    for info in infos:
-        maps = {
-            GRIPPER_KEYS[level]: np.array(
-                [merged.vocabulary[level].index(n) for n in info.vocabulary.get(level, [])], dtype=np.int64
-            )
-            for level in GRIPPER_LEVELS
-        }
-        maps[SUBSTEP_KEY] = np.array(
-            [merged.substep_vocabulary.index(n) for n in info.substep_vocabulary], dtype=np.int64
-        )
-        remaps.append(maps)
+    target = _vocab_of(merged)
+    remaps = [
+        {col: np.array([target[col].index(n) for n in v[col]], dtype=np.int64) for col in target}
+        for v in vocabs
+    ]
     return merged, remaps
 
 
@@ -117,17 +133,17 @@ def _differs(a: dict, b: dict) -> bool:
     return any(a.get(k) != b.get(k) for k in keys)
 
 
-def _is_identity(m: np.ndarray) -> bool:
-    return bool(np.array_equal(m, np.arange(len(m))))
+def _without_vocabularies(features: dict[str, dict]) -> dict[str, dict]:
+    return {k: ({**ft, "names": None} if k in index_keys() else ft) for k, ft in features.items()}
 
 
 def check_compatible(sources: Sequence[Source]) -> list[dict[str, Any]]:
     """LeRobot's aggregation preconditions, as clear errors naming the offending source.
 
-    Reads ``meta/info.json`` only (loading LeRobot's full metadata costs about a second each).
+    The vocabularies in the index features' ``names`` may differ (they are reconciled by name);
+    everything else must be what LeRobot's own feature check accepts. Reads ``meta/info.json``
+    only (loading LeRobot's full metadata costs about a second each).
     """
-    import json
-
     from lerobot.datasets.feature_utils import features_equal_for_merge
 
     infos = []
@@ -150,7 +166,7 @@ def check_compatible(sources: Sequence[Source]) -> list[dict[str, Any]]:
                 f"cannot merge {root} (robot_type {info.get('robot_type')!r}) with {first_root} "
                 f"(robot_type {first.get('robot_type')!r}): LeRobot's aggregation needs one robot_type"
             )
-        fa, fb = first["features"], info["features"]
+        fa, fb = _without_vocabularies(first["features"]), _without_vocabularies(info["features"])
         if not features_equal_for_merge(fa, fb):
             diff = sorted(set(fa) ^ set(fb)) or sorted(
                 k for k in set(fa) & set(fb) if {**fa[k], "info": None} != {**fb[k], "info": None}
@@ -178,23 +194,35 @@ def aggregate_miga(
     if root.exists():
         raise MigaFormatError(f"output folder {root} already exists; choose another one")
     infos = [read_miga_info(r) for _, r in srcs]
-    lr_infos = check_compatible(srcs)
+    check_compatible(srcs)
     merged, remaps = merge_infos(infos, taxonomy)
     merged.provenance = dict(provenance or {})
     if record_sources:
         merged.provenance["aggregated_from"] = [{"repo_id": rid, "root": str(r)} for rid, r in srcs]
     staging = staging_path(root, "aggregate")
+    staged: list[Path] = []
     try:
+        roots = []
+        names = {
+            k: ft["names"]["vocabulary"]
+            for k, ft in identity_features(merged.vocabulary, merged.substep_vocabulary).items()
+        }
+        for (_, src), info, maps in zip(srcs, infos, remaps, strict=True):
+            if _vocab_of(info) == names:  # already in the merged vocabulary
+                roots.append(src)
+                continue
+            stage = staging_path(root, "reconcile")
+            staged.append(stage)
+            stage_source(src, stage)
+            remap_indices(stage, maps, names)
+            roots.append(stage)
         aggregate_datasets(
             repo_ids=[rid for rid, _ in srcs],
             aggr_repo_id=repo_id,
-            roots=[r for _, r in srcs],
+            roots=roots,
             aggr_root=staging,
         )
-        offsets = np.cumsum([0, *(i["total_episodes"] for i in lr_infos)])
-        if not all(_is_identity(m) for maps in remaps for m in maps.values()):
-            remap_index_columns(staging, offsets, remaps)
-        refresh_global_stats(staging, [*BOOKKEEPING_KEYS, *remaps[0]])
+        refresh_global_stats(staging, BOOKKEEPING_KEYS)
         write_miga_info(staging, merged)
         if root.exists():
             raise MigaFormatError(f"output folder {root} appeared while merging; not overwriting it")
@@ -202,44 +230,59 @@ def aggregate_miga(
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
+    finally:
+        for stage in staged:
+            shutil.rmtree(stage, ignore_errors=True)
     return root
 
 
-def remap_index_columns(root: Path, episode_offsets: np.ndarray, remaps: list[dict[str, np.ndarray]]) -> None:
-    """Rewrite the vocabulary-index columns of an aggregated dataset and their statistics.
+def stage_source(src: Path, stage: Path) -> None:
+    """A private copy of ``src`` whose ``meta/`` and ``data/`` may be rewritten (videos linked)."""
+    stage.mkdir(parents=True)
+    shutil.copytree(src / "meta", stage / "meta")
+    shutil.copytree(src / "data", stage / "data")
+    if (src / "videos").exists():
+        try:
+            os.symlink((src / "videos").resolve(), stage / "videos", target_is_directory=True)
+        except OSError:  # no symbolic links on this file system
+            shutil.copytree(src / "videos", stage / "videos")
 
-    Episodes ``[episode_offsets[i], episode_offsets[i+1])`` came from source ``i`` whose index
-    ``j`` in column ``c`` becomes ``remaps[i][c][j]``.
+
+def remap_indices(
+    root: Path, maps: Mapping[str, np.ndarray], vocabularies: Mapping[str, Sequence[str]] | None = None
+) -> None:
+    """Rewrite index columns of the dataset folder ``root`` in place: value ``j`` of column ``c``
+    becomes ``maps[c][j]``; their per-episode and global statistics follow, and with
+    ``vocabularies`` the features' ``names`` become the new vocabularies (column -> names).
+
+    ``root`` must be a private copy (see :func:`stage_source`): files are rewritten one by one.
     """
-    from lerobot.datasets.compute_stats import DEFAULT_QUANTILES, get_feature_stats
+    from lerobot.datasets.compute_stats import DEFAULT_QUANTILES, aggregate_stats, get_feature_stats
+    from lerobot.datasets.io_utils import load_stats, write_stats
 
-    columns = [c for c in remaps[0] if not all(_is_identity(m[c]) for m in remaps)]
+    columns = list(maps)
     per_episode: dict[str, dict[int, np.ndarray]] = {c: {} for c in columns}
     for path in data_files(root):
         table = pq.read_table(path)
         ep = table.column("episode_index").to_numpy()
-        src = np.searchsorted(episode_offsets, ep, side="right") - 1
         for col in columns:
-            old = table.column(col).to_numpy()
-            new = old.copy()
-            for s in np.unique(src):
-                mask = src == s
-                lut = remaps[s][col]
-                vals = old[mask]
-                if len(vals) and (vals.min() < 0 or vals.max() >= len(lut)):
-                    raise MigaFormatError(
-                        f"{path}: {col} holds index {int(vals.max())} outside the source vocabulary "
-                        f"(size {len(lut)}); validate the sources with miga-validate"
-                    )
-                new[mask] = lut[vals]
+            lut = np.asarray(maps[col], dtype=np.int64)
+            old = np.asarray(table.column(col).to_pylist(), dtype=np.int64).reshape(-1)
+            if len(old) and (old.min() < 0 or old.max() >= len(lut)):
+                bad = int(old.max()) if old.max() >= len(lut) else int(old.min())
+                raise MigaFormatError(
+                    f"{path}: {col} holds index {bad} outside its vocabulary (size {len(lut)}); "
+                    "run miga-validate on this dataset"
+                )
+            new = lut[old] if len(old) else old
             idx = table.column_names.index(col)
-            table = table.set_column(
-                idx, table.schema.field(idx), pa.array(new, type=table.schema.field(idx).type)
-            )
+            field_ = table.schema.field(idx)
+            table = table.set_column(idx, field_, pa.array(new, type=field_.type))
             for e in np.unique(ep):
                 per_episode[col][int(e)] = new[ep == e]
         atomic_write_table(table, path, one_row_group_per_episode=True)
 
+    ep_stats: list[dict[str, dict[str, np.ndarray]]] = []
     for path in episode_files(root):
         table = pq.read_table(path)
         order = table.column("episode_index").to_pylist()
@@ -247,8 +290,12 @@ def remap_index_columns(root: Path, episode_offsets: np.ndarray, remaps: list[di
             stats_rows = [
                 get_feature_stats(per_episode[col][e], axis=0, keepdims=True, quantile_list=DEFAULT_QUANTILES)
                 for e in order
+                if e in per_episode[col]
             ]
-            for stat in stats_rows[0]:
+            ep_stats.extend({col: r} for r in stats_rows)
+            if len(stats_rows) != len(order):
+                raise MigaFormatError(f"{root}: some episodes of {path.name} have no frames in data/")
+            for stat in stats_rows[0] if stats_rows else ():
                 name = f"stats/{col}/{stat}"
                 if name not in table.column_names:
                     continue
@@ -258,6 +305,30 @@ def remap_index_columns(root: Path, episode_offsets: np.ndarray, remaps: list[di
                 values = [[cast(v) for v in np.asarray(s[stat]).reshape(-1)] for s in stats_rows]
                 table = table.set_column(i, table.schema.field(i), pa.array(values, type=typ))
         atomic_write_table(table, path)
+    if ep_stats:
+        merged: dict[str, list] = {}
+        for row in ep_stats:
+            for col, st in row.items():
+                merged.setdefault(col, []).append({col: st})
+        stats = load_stats(root) or {}
+        for rows in merged.values():
+            stats.update(aggregate_stats(rows))
+        write_stats(stats, root)
+    if vocabularies:
+        from miga_taxonomy import vocabulary_feature
+
+        info_path = root / "meta" / "info.json"
+        info = json.loads(info_path.read_text())
+        for col, names in vocabularies.items():
+            if col in info["features"]:
+                info["features"][col]["names"] = vocabulary_feature(names)["names"]
+        _atomic_write_json(info_path, info)
+
+
+def _atomic_write_json(path: Path, obj: Any) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(obj, indent=4))
+    os.replace(tmp, path)
 
 
 def refresh_global_stats(root: Path, keys: Sequence[str]) -> None:

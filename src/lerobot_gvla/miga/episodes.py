@@ -91,12 +91,20 @@ def read_episode_table(root: str | os.PathLike, with_stats: bool = False) -> lis
     return rows
 
 
-def write_episode_columns(root: str | os.PathLike, values: Mapping[int, Mapping[str, Any]]) -> None:
+def write_episode_columns(
+    root: str | os.PathLike,
+    values: Mapping[int, Mapping[str, Any]],
+    fields: Iterable[str] | None = None,
+) -> None:
     """Set the MiGA columns of the episodes table: ``values[episode_index][field] = value``.
 
-    Every episode of the dataset must be given every field of
-    :data:`~lerobot_gvla.miga.schema.EPISODE_COLUMNS`.
+    Every episode of the dataset must be given every field of ``fields`` (default: all of
+    :data:`~lerobot_gvla.miga.schema.EPISODE_COLUMNS`); other columns are left as they are.
     """
+    wanted = list(EPISODE_COLUMNS) if fields is None else list(fields)
+    unknown = [f for f in wanted if f not in EPISODE_COLUMNS]
+    if unknown:
+        raise MigaFormatError(f"unknown episode field(s) {unknown}; valid: {list(EPISODE_COLUMNS)}")
     files = episode_files(root)
     seen: set[int] = set()
     for path in files:
@@ -106,7 +114,8 @@ def write_episode_columns(root: str | os.PathLike, values: Mapping[int, Mapping[
         if missing:
             raise MigaFormatError(f"no MiGA metadata given for episode(s) {missing[:10]} of {path}")
         seen.update(order)
-        for field, col in EPISODE_COLUMNS.items():
+        for field in wanted:
+            col = EPISODE_COLUMNS[field]
             typ = EPISODE_FIELD_TYPES[field]
             try:
                 data = [typ(values[e][field]) for e in order]

@@ -36,8 +36,6 @@ import numpy as np
 from lerobot_gvla.miga.metadata import MigaInfo, read_miga_info
 from lerobot_gvla.miga.schema import MigaFormatError
 from lerobot_gvla.miga.sources import (
-    INJECTED_DROP,
-    INJECTED_DROP_DESCRIPTION,
     Cell,
     EpisodeSpec,
     SourceLayout,
@@ -249,6 +247,7 @@ def run_part(
     vocabulary: dict[str, list[str]],
     layout: SourceLayout,
     env_dims: dict[str, int],
+    substep_vocabulary: list[str] | None = None,
 ) -> dict:
     """Write one part as an independent MiGA dataset (in a worker process or inline)."""
     from lerobot_gvla.miga.writer import MigaDatasetWriter
@@ -260,10 +259,8 @@ def run_part(
     final = Path(parts_dir) / part.id
     tmp = Path(parts_dir) / f"{part.id}.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
-    info = MigaInfo()
-    for level, names in vocabulary.items():  # the plan's vocabulary: parts need no remapping
-        info.vocabulary[level] = list(names)
-    info.add_substep(INJECTED_DROP, INJECTED_DROP_DESCRIPTION)
+    # every part uses the whole taxonomy's vocabularies: parts (and shards) have identical features
+    info = MigaInfo.for_vocabulary(vocabulary, substep_vocabulary)
     if layout.env_state_dim:
         info.environment_state_dims = dict(env_dims)
     writer = MigaDatasetWriter(
@@ -292,7 +289,7 @@ def run_part(
                 )
                 ep = source.episode(spec)
                 h = ep.header
-                for name, desc in h.substep_descriptions.items():
+                for name, desc in h.substep_descriptions.items():  # an unknown label fails here
                     writer.info.add_substep(name, desc)
                 writer.begin_episode(
                     platform=part.cell.platform,
@@ -302,6 +299,7 @@ def run_part(
                     category=h.category if h.category in _categories() else "other",
                     strategy=h.strategy,
                     seed=spec.seed,
+                    gripper_description=h.gripper_description,
                 )
                 n = 0
                 for fr in ep.frames():
@@ -423,11 +421,7 @@ def generate(
     todo = [p for p in mine if p.id not in done]
     flags = failure_flags(plan, cells)
     tax = default_taxonomy()
-    vocabulary = {
-        "platform": [n for n in tax.platform_names if n in plan.platforms],
-        "type": [n for n in tax.type_names if n in {tax.type_of(g) for g in plan.grippers}],
-        "instance": [n for n in tax.instance_names if n in plan.grippers],
-    }
+    vocabulary, substep_vocabulary = tax.vocabulary(), tax.substep_vocabulary()
     total_eps = sum(p.stop - p.start for p in mine)
     resumed_eps = total_eps - sum(p.stop - p.start for p in todo)
     logger.info(
@@ -452,6 +446,7 @@ def generate(
             vocabulary,
             layout,
             env_dims,
+            substep_vocabulary,
         )
         for p in todo
     ]

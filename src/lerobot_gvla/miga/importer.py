@@ -9,7 +9,10 @@ parquet files or as videos), ``state`` float32 (8,), ``actions`` float32 (7,), p
 * v2.0 / v2.1: ``data/chunk-*/episode_*.parquet``, ``meta/episodes.jsonl``, ``meta/tasks.jsonl``.
 
 A user-given JSON ``gripper_map`` names each ``gripper_id``:
-``{"0": {"platform": "franka_panda", "type": "parallel_jaw", "instance": "franka_hand"}, ...}``.
+``{"0": {"platform": "franka_panda", "type": "parallel_jaw", "instance": "franka_hand"}, ...}``, with
+an optional ``"description"``: the gripper-specific text stored per episode in
+``miga/gripper_description`` (default: the instance's taxonomy description). The LeRobot task
+of each episode stays the published instruction.
 Everything is checked before any frame is converted (keys, shapes, ids, names), and the output is
 written through :class:`~lerobot_gvla.miga.writer.MigaDatasetWriter`, so an error leaves nothing
 behind.
@@ -35,7 +38,6 @@ from lerobot_gvla.miga.schema import (
     STATE_DIM,
     TASK_CATEGORIES,
     UNSEGMENTED,
-    UNSEGMENTED_DESCRIPTION,
     MigaFormatError,
 )
 from miga_taxonomy import Taxonomy, TaxonomyError, default_taxonomy
@@ -56,6 +58,8 @@ class GripperSpec:
     platform: str
     type: str
     instance: str
+    #: the gripper-specific text; None: the taxonomy's description of the instance
+    description: str | None = None
 
 
 def load_gripper_map(
@@ -86,9 +90,19 @@ def load_gripper_map(
             gid = int(key)
         except (TypeError, ValueError):
             raise MigaFormatError(f"{where}: key {key!r} is not an integer gripper_id") from None
-        if not isinstance(entry, dict) or set(entry) != {"platform", "type", "instance"}:
+        if (
+            not isinstance(entry, dict)
+            or not {"platform", "type", "instance"} <= set(entry)
+            or not set(entry) <= {"platform", "type", "instance", "description"}
+        ):
             raise MigaFormatError(
-                f"{where}: gripper_id {gid} must map to exactly {{'platform', 'type', 'instance'}}, got {entry!r}"
+                f"{where}: gripper_id {gid} must map to {{'platform', 'type', 'instance'}} and optionally "
+                f"'description', got {entry!r}"
+            )
+        desc = entry.get("description")
+        if desc is not None and (not isinstance(desc, str) or not desc.strip()):
+            raise MigaFormatError(
+                f"{where}: gripper_id {gid}: description must be a non-empty string, got {desc!r}"
             )
         try:
             taxonomy.platform(entry["platform"])
@@ -102,7 +116,7 @@ def load_gripper_map(
                 f"not {entry['type']!r} (instances of {entry['type']!r}: "
                 f"{', '.join(taxonomy.instances_of_type(entry['type'])) or 'none'})"
             )
-        out[gid] = GripperSpec(entry["platform"], entry["type"], entry["instance"])
+        out[gid] = GripperSpec(entry["platform"], entry["type"], entry["instance"], desc)
     return out
 
 
@@ -368,7 +382,6 @@ def import_published(
         taxonomy=taxonomy,
         vcodec=vcodec,
     )
-    writer.info.add_substep(UNSEGMENTED, UNSEGMENTED_DESCRIPTION)
     try:
         bar = tqdm(total=len(ids), desc="import", unit="ep", disable=not progress)
         for row, frames in src.iter_episodes():
@@ -384,6 +397,7 @@ def import_published(
                         task_name=task,
                         category=category,
                         strategy=strategy,
+                        gripper_description=spec.description,
                     )
                     first = False
                 writer.add_frame(

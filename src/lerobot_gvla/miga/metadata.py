@@ -6,7 +6,7 @@ to a dataset folder next to LeRobot's own ``LeRobotDatasetMetadata``::
 
     from lerobot_gvla.miga import MigaMetadata
     meta = MigaMetadata("user/miga_flat", root="data/miga_flat")
-    meta.info.vocabulary["instance"]           # ['franka_hand', 'ur10_suction_cup']
+    meta.vocabulary["instance"]                # the instance names frames index into
     meta.episodes[0].instance, meta.episodes[0].success
     LeRobotDataset(meta.repo_id, root=meta.root, episodes=meta.select(success=True, type="suction"))
 """
@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,20 +25,35 @@ from lerobot_gvla.miga.schema import (
     ACTION_LAYOUT,
     EPISODE_COLUMNS,
     FORMAT_VERSION,
+    GRIPPER_KEYS,
     GRIPPER_LEVELS,
     MIGA_INFO_PATH,
+    REPAIR_COMMAND,
     STATE_LAYOUT,
+    SUBSTEP_KEY,
     MigaFormatError,
     check_format_version,
+    check_vocabulary,
 )
-from miga_taxonomy import DESCRIPTOR_FIELDS, Taxonomy, TaxonomyError, default_taxonomy
+from miga_taxonomy import (
+    DESCRIPTOR_FIELDS,
+    Taxonomy,
+    TaxonomyError,
+    VocabularyLayoutError,
+    default_taxonomy,
+    feature_vocabulary,
+    vocabulary_names,
+)
 
 __all__ = [
     "MigaEpisode",
     "MigaInfo",
     "MigaMetadata",
     "canonical_order",
+    "dataset_vocabularies",
     "gripper_entries",
+    "load_miga_json",
+    "read_features",
     "read_miga_info",
     "write_miga_info",
 ]
@@ -55,7 +70,12 @@ def _package_version() -> str:
 
 @dataclass
 class MigaInfo:
-    """The content of ``meta/miga.json``."""
+    """The content of ``meta/miga.json``.
+
+    ``vocabulary`` and ``substep_vocabulary`` are a cached copy: the vocabularies of record are
+    the ``names`` of the ``observation.gripper.<level>`` and ``substep_index`` features in
+    ``meta/info.json``, and :func:`read_miga_info` fills them from there.
+    """
 
     format_version: str = FORMAT_VERSION
     #: names by level, in index order: frame column ``observation.gripper.<level>`` indexes into it
@@ -71,7 +91,7 @@ class MigaInfo:
     platforms: dict[str, dict[str, Any]] = field(default_factory=dict)
     cameras: list[str] = field(default_factory=list)
     depth_cameras: list[str] = field(default_factory=list)
-    #: ``miga_eef8`` / ``miga_eef_delta7`` (DESIGN section 4) or ``native`` (a tagged recording's own)
+    #: ``miga_eef8`` / ``miga_eef_delta7`` (the MiGA eef layouts) or ``native`` (a tagged recording's own)
     state_layout: str = STATE_LAYOUT
     action_layout: str = ACTION_LAYOUT
     #: task name -> valid length of ``observation.environment_state`` (zero-padded to the longest)
@@ -79,7 +99,7 @@ class MigaInfo:
     #: per-episode field -> column of LeRobot's episodes table
     episode_columns: dict[str, str] = field(default_factory=lambda: dict(EPISODE_COLUMNS))
     created_by: str = field(default_factory=lambda: f"lerobot_gvla {_package_version()}")
-    #: free-form provenance (generation plan, import source, tag history)
+    #: free-form provenance (generation plan, import source, tag history, repairs)
     provenance: dict[str, Any] = field(default_factory=dict)
 
     # --- (de)serialisation ---------------------------------------------------------------------
@@ -103,19 +123,72 @@ class MigaInfo:
             info.provenance = {**info.provenance, "_unknown_fields": extra}
         return info
 
+    @classmethod
+    def for_vocabulary(
+        cls,
+        vocabulary: Mapping[str, Sequence[str]] | None = None,
+        substep_vocabulary: Sequence[str] | None = None,
+        taxonomy: Taxonomy | None = None,
+        known: MigaInfo | None = None,
+    ) -> MigaInfo:
+        """A record describing every name of the vocabularies (default: the whole taxonomy's).
+
+        Entries come from ``known`` (a dataset's own record, e.g. of a gripper the local taxonomy
+        lacks) first, then from ``taxonomy``; a name described by neither is an error.
+        """
+        taxonomy = taxonomy or default_taxonomy()
+        vocab = check_vocabulary(taxonomy.vocabulary() if vocabulary is None else vocabulary)
+        subs = list(taxonomy.substep_vocabulary() if substep_vocabulary is None else substep_vocabulary)
+        info = cls(vocabulary=vocab, substep_vocabulary=subs)
+        info.describe(taxonomy, known)
+        return info
+
+    def describe(self, taxonomy: Taxonomy | None = None, known: MigaInfo | None = None) -> None:
+        """Fill the entries of every vocabulary name (platforms, types, instances, sub-steps)."""
+        taxonomy = taxonomy or default_taxonomy()
+        tables = (
+            ("platform", "platforms", taxonomy.platforms),
+            ("type", "gripper_types", taxonomy.gripper_types),
+            ("instance", "gripper_instances", taxonomy.gripper_instances),
+        )
+        for _level, attr, _ in tables:
+            setattr(self, attr, {})
+        for level, attr, tax_table in tables:
+            dst = getattr(self, attr)
+            src = getattr(known, attr) if known is not None else {}
+            for name in self.vocabulary[level]:
+                if name in src:
+                    dst[name] = dict(src[name])
+                elif name in tax_table:
+                    dst[name] = _entry(level, tax_table[name])
+                else:
+                    raise MigaFormatError(
+                        f"{level} {name!r} of the dataset's vocabulary is neither in the taxonomy nor described "
+                        f"by the dataset itself; add it to a taxonomy file (MIGA_TAXONOMY_PATH)"
+                    )
+        tax_desc = taxonomy.substep_descriptions()
+        own = dict(known.substep_descriptions) if known is not None else {}
+        self.substep_descriptions = {
+            name: own.get(name) or tax_desc.get(name) or name.replace("_", " ")
+            for name in self.substep_vocabulary
+        }
+
     # --- lookups -------------------------------------------------------------------------------
     def index(self, level: str, name: str) -> int:
         names = self.vocabulary.get(level, [])
         if name not in names:
             raise MigaFormatError(
-                f"unknown {level} {name!r} in this dataset; known: {', '.join(names) or '(none)'}"
+                f"{level} {name!r} is not in this dataset's vocabulary; known: {', '.join(names) or '(none)'} "
+                "(a new gripper needs a taxonomy entry: MIGA_TAXONOMY_PATH)"
             )
         return names.index(name)
 
     def substep_index(self, name: str) -> int:
         if name not in self.substep_vocabulary:
             raise MigaFormatError(
-                f"unknown sub-step {name!r}; known: {', '.join(self.substep_vocabulary) or '(none)'}"
+                f"sub-step label {name!r} is not in the sub-step vocabulary "
+                f"[{', '.join(self.substep_vocabulary) or '(none)'}]; add it to the taxonomy's "
+                "[substep.<label>] section (append at the end) or emit a known label"
             )
         return self.substep_vocabulary.index(name)
 
@@ -133,47 +206,27 @@ class MigaInfo:
             )
         return self.gripper_instances[instance]["type"]
 
-    # --- building ------------------------------------------------------------------------------
-    def add_gripper(self, platform: str, instance: str, taxonomy: Taxonomy | None = None) -> None:
-        """Add a platform and a gripper instance (and its type) from ``taxonomy`` by name."""
-        taxonomy = taxonomy or default_taxonomy()
-        plats, types, insts = gripper_entries(taxonomy, [platform], [instance])
-        self.platforms.update(plats)
-        self.gripper_types.update(types)
-        self.gripper_instances.update(insts)
-        for level, name in (
-            ("platform", platform),
-            ("type", insts[instance]["type"]),
-            ("instance", instance),
-        ):
-            names = self.vocabulary.setdefault(level, [])
-            if name not in names:
-                names.append(name)
+    def description_of(self, instance: str) -> str:
+        """The gripper-specific text of an instance (its taxonomy description, else its name)."""
+        entry = self.gripper_instances.get(instance) or {}
+        return str(entry.get("description") or instance.replace("_", " "))
 
     def add_substep(self, name: str, description: str | None = None) -> int:
+        """The index of sub-step ``name``; an error naming the label and the vocabulary when it is
+        not in it. ``description`` fills a missing description only."""
         if not isinstance(name, str) or not name:
             raise MigaFormatError(f"a sub-step label must be a non-empty string, got {name!r}")
-        if name not in self.substep_vocabulary:
-            self.substep_vocabulary.append(name)
-        if description or name not in self.substep_descriptions:
-            self.substep_descriptions[name] = description or name.replace("_", " ")
-        return self.substep_vocabulary.index(name)
+        index = self.substep_index(name)
+        if description and not self.substep_descriptions.get(name):
+            self.substep_descriptions[name] = description
+        return index
 
-    def canonicalize(self, taxonomy: Taxonomy | None = None) -> dict[str, list[int]]:
-        """Sort the gripper vocabularies in taxonomy order; returns old -> new index maps."""
-        taxonomy = taxonomy or default_taxonomy()
-        order = {
-            "platform": taxonomy.platform_names,
-            "type": taxonomy.type_names,
-            "instance": taxonomy.instance_names,
-        }
-        maps = {}
-        for level in GRIPPER_LEVELS:
-            old = list(self.vocabulary.get(level, []))
-            new = canonical_order(old, order[level])
-            maps[level] = [new.index(n) for n in old]
-            self.vocabulary[level] = new
-        return maps
+
+def _entry(level: str, obj: Any) -> dict[str, Any]:
+    entry = {k: v for k, v in asdict(obj).items() if k != "name"}
+    if level == "instance":
+        entry["descriptor"] = list(obj.descriptor())
+    return entry
 
 
 def canonical_order(names: Iterable[str], reference: Sequence[str]) -> list[str]:
@@ -195,35 +248,86 @@ def gripper_entries(
     insts: dict[str, dict] = {}
     try:
         for name in platforms:
-            p = taxonomy.platform(name)
-            plats[name] = {k: v for k, v in asdict(p).items() if k != "name"}
+            plats[name] = _entry("platform", taxonomy.platform(name))
         for name in instances:
             g = taxonomy.instance(name)
-            entry = {k: v for k, v in asdict(g).items() if k != "name"}
-            entry["descriptor"] = list(g.descriptor())
-            insts[name] = entry
-            t = taxonomy.gripper_type(g.type)
-            types[g.type] = {k: v for k, v in asdict(t).items() if k != "name"}
+            insts[name] = _entry("instance", g)
+            types[g.type] = _entry("type", taxonomy.gripper_type(g.type))
     except TaxonomyError as err:
         raise MigaFormatError(str(err)) from None
     return plats, types, insts
 
 
-def read_miga_info(root: str | os.PathLike) -> MigaInfo:
-    """Read ``<root>/meta/miga.json``; a clear error when the folder is not a MiGA dataset."""
-    path = Path(root) / MIGA_INFO_PATH
+# --- readers ------------------------------------------------------------------------------------
+def read_features(root: str | os.PathLike) -> dict[str, dict]:
+    """The ``features`` of ``<root>/meta/info.json`` (LeRobot's own record)."""
+    path = Path(root) / "meta" / "info.json"
     if not path.is_file():
-        hint = (
-            "it is a LeRobotDataset without MiGA metadata; add it with `miga-tag`"
-            if (Path(root) / "meta" / "info.json").is_file()
-            else "no LeRobotDataset there either (meta/info.json missing)"
-        )
-        raise MigaFormatError(f"{path} not found: {root} is not a MiGA dataset ({hint})")
+        raise MigaFormatError(f"{path} not found: {root} is not a LeRobotDataset")
     try:
-        raw = json.loads(path.read_text())
+        return dict(json.loads(path.read_text()).get("features") or {})
     except json.JSONDecodeError as err:
         raise MigaFormatError(f"{path}: not valid JSON ({err})") from None
-    return MigaInfo.from_dict(raw, where=str(path))
+
+
+def dataset_vocabularies(
+    features: Mapping[str, Any], where: str = "meta/info.json"
+) -> tuple[dict[str, list[str]] | None, list[str] | None]:
+    """The gripper vocabulary (level -> names) and the sub-step vocabulary stored in ``features``.
+
+    ``(None, None)`` parts where a dataset has no such feature at all; a :class:`MigaFormatError`
+    naming the feature and the fix where a feature exists without a readable vocabulary.
+    """
+    try:
+        vocab = feature_vocabulary(features)
+    except VocabularyLayoutError as err:
+        raise MigaFormatError(f"{where}: {err}") from None
+    subs = None
+    if SUBSTEP_KEY in features:
+        subs = vocabulary_names(features[SUBSTEP_KEY])
+        if subs is None:
+            raise MigaFormatError(
+                f"{where}: feature {SUBSTEP_KEY!r} has names {features[SUBSTEP_KEY].get('names')!r}, which "
+                f"hold no sub-step vocabulary; upgrade the dataset with `{REPAIR_COMMAND}`"
+            )
+    return vocab, subs
+
+
+def load_miga_json(root: str | os.PathLike) -> dict[str, Any]:
+    """The raw JSON object of ``<root>/meta/miga.json``; a clear error when there is none."""
+    path = Path(root) / MIGA_INFO_PATH
+    if not path.is_file():
+        if not (Path(root) / "meta" / "info.json").is_file():
+            hint = "no LeRobotDataset there either (meta/info.json missing)"
+        elif any(GRIPPER_KEYS[lv] in read_features(root) for lv in GRIPPER_LEVELS):
+            hint = (
+                "its features carry a gripper identity, so a LeRobot tool (aggregate_datasets, "
+                "lerobot-edit-dataset) probably dropped the file; rebuild it with "
+                f"`{REPAIR_COMMAND}`"
+            )
+        else:
+            hint = "it is a LeRobotDataset without MiGA metadata; add it with `miga-tag`"
+        raise MigaFormatError(f"{path} not found: {root} is not a MiGA dataset ({hint})")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise MigaFormatError(f"{path}: not valid JSON ({err})") from None
+
+
+def read_miga_info(root: str | os.PathLike) -> MigaInfo:
+    """Read ``<root>/meta/miga.json``, with the vocabularies of record (the features' ``names``).
+
+    A clear error when the folder is not a MiGA dataset, when ``meta/miga.json`` was dropped (the
+    fix is ``miga-repair``) and when the dataset is in an older format (``miga-repair`` upgrades it).
+    """
+    path = Path(root) / MIGA_INFO_PATH
+    info = MigaInfo.from_dict(load_miga_json(root), where=str(path))
+    vocab, subs = dataset_vocabularies(read_features(root), where=str(Path(root) / "meta" / "info.json"))
+    if vocab is not None:
+        info.vocabulary = vocab
+    if subs is not None:
+        info.substep_vocabulary = subs
+    return info
 
 
 def write_miga_info(root: str | os.PathLike, info: MigaInfo) -> Path:
@@ -244,7 +348,7 @@ class MigaEpisode:
 
     episode_index: int
     length: int
-    task: str  # the LeRobot task: the gripper-specific language instruction
+    task: str  # the LeRobot task: the objective only, the same for every gripper
     platform: str
     type: str
     instance: str
@@ -255,6 +359,8 @@ class MigaEpisode:
     failure_mode: str
     origin: str
     seed: int
+    #: the gripper-specific description (read only by the ``language`` baseline)
+    gripper_description: str | None = None
 
 
 class MigaMetadata:
@@ -270,6 +376,12 @@ class MigaMetadata:
         self.repo_id = repo_id
         self.root = Path(self.lerobot.root)
         self.info = read_miga_info(self.root)
+        vocab, subs = dataset_vocabularies(self.lerobot.features, where=str(self.root / "meta" / "info.json"))
+        if vocab is None or subs is None:
+            raise MigaFormatError(
+                f"{self.root}: the features carry no gripper identity / sub-step index; tag it with `miga-tag`"
+            )
+        self._vocabulary, self._substep_vocabulary = vocab, subs
         from lerobot_gvla.miga.episodes import read_episode_table
 
         self._table = read_episode_table(self.root)
@@ -292,7 +404,13 @@ class MigaMetadata:
 
     @property
     def vocabulary(self) -> dict[str, list[str]]:
-        return self.info.vocabulary
+        """The gripper vocabulary of record: the ``names`` of the ``observation.gripper.*`` features."""
+        return self._vocabulary
+
+    @property
+    def substep_vocabulary(self) -> list[str]:
+        """The sub-step vocabulary of record: the ``names`` of the ``substep_index`` feature."""
+        return self._substep_vocabulary
 
     def select(self, **criteria: Any) -> list[int]:
         """Episode indices whose fields equal every given value, e.g. ``select(success=True)``;
@@ -325,12 +443,12 @@ class MigaMetadata:
         start = 0
         for i in range(1, len(values) + 1):
             if i == len(values) or values[i] != values[start]:
-                segments.append((self.info.substep_vocabulary[int(values[start])], start, i))
+                segments.append((self.substep_vocabulary[int(values[start])], start, i))
                 start = i
         return segments
 
     def __repr__(self) -> str:
         return (
             f"MigaMetadata({self.repo_id!r}, {len(self.episodes)} episodes, "
-            f"format {self.info.format_version}, instances {self.info.vocabulary.get('instance')})"
+            f"format {self.info.format_version}, {len(self.vocabulary['instance'])} instances in the vocabulary)"
         )

@@ -10,17 +10,31 @@ Layout of a MiGA dataset (a valid LeRobotDataset v3.0 folder):
 * per-episode metadata: extra ``miga/...`` columns of LeRobot's own episodes table
   (``meta/episodes/chunk-*/file-*.parquet``), so ``LeRobotDataset(..., episode_filter=...)`` can
   select on them and LeRobot's aggregation carries them;
-* dataset-level metadata: ``meta/miga.json`` (format version, vocabularies, sub-step
-  descriptions, gripper descriptors).
+* dataset-level metadata: ``meta/miga.json`` (format version, sub-step descriptions, gripper
+  descriptors, and a cached copy of the vocabularies).
+
+The vocabularies of record live in the features themselves: each ``observation.gripper.<level>``
+feature and the ``substep_index`` feature store, in their ``names``, the list their values index
+into (``{"vocabulary": [...]}``, see :mod:`miga_taxonomy.keys`). LeRobot keeps and compares
+``names`` in every tool it has, so its own merge and edit operations keep the identity right.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
-FORMAT_VERSION = "1.0"
+from miga_taxonomy import default_taxonomy, vocabulary_feature
+from miga_taxonomy.keys import EPISODE_COLUMNS as EPISODE_COLUMNS  # re-exported
+from miga_taxonomy.keys import GRIPPER_KEYS as GRIPPER_KEYS
+from miga_taxonomy.keys import GRIPPER_LEVELS as GRIPPER_LEVELS
+from miga_taxonomy.keys import SUBSTEP_KEY as SUBSTEP_KEY
+
+#: 2.0: the vocabularies live in the features' ``names`` (1.x kept them in ``meta/miga.json`` only)
+FORMAT_VERSION = "2.0"
 #: format versions this code reads (same major version)
-SUPPORTED_FORMAT_MAJOR = 1
+SUPPORTED_FORMAT_MAJOR = 2
+#: the command that upgrades an older dataset and rebuilds a dropped ``meta/miga.json``
+REPAIR_COMMAND = "miga-repair --repo_id=<repo_id> --root=<dataset folder>"
 
 MIGA_INFO_PATH = "meta/miga.json"
 
@@ -30,16 +44,10 @@ DEPTH_SUFFIX = "_depth"  # LeRobot's own convention for depth cameras (e.g. robo
 STATE_KEY = "observation.state"
 ENV_STATE_KEY = "observation.environment_state"
 ACTION_KEY = "action"
-GRIPPER_KEYS = {
-    "platform": "observation.gripper.platform",
-    "type": "observation.gripper.type",
-    "instance": "observation.gripper.instance",
-}
-GRIPPER_LEVELS = ("platform", "type", "instance")
-#: the sub-step label is a supervision target, not an observation: it lives outside the
-#: ``observation.`` namespace (like ``task_index``) so LeRobot's ``dataset_to_policy_features``
+#: ``GRIPPER_KEYS`` / ``GRIPPER_LEVELS`` / ``SUBSTEP_KEY`` (from :mod:`miga_taxonomy.keys`): the
+#: sub-step label is a supervision target, not an observation, so it lives outside the
+#: ``observation.`` namespace (like ``task_index``) and LeRobot's ``dataset_to_policy_features``
 #: never turns it into a policy input.
-SUBSTEP_KEY = "substep_index"
 
 DEFAULT_CAMERAS = ("front", "wrist")
 STATE_DIM = 8
@@ -70,18 +78,7 @@ UNSEGMENTED = "unsegmented"
 UNSEGMENTED_DESCRIPTION = "no sub-step annotation: the whole episode is one segment"
 
 # --- per-episode metadata (extra columns of LeRobot's episodes table) --------------------------
-EPISODE_COLUMNS = {
-    "platform": "miga/platform",
-    "type": "miga/type",
-    "instance": "miga/instance",
-    "task_name": "miga/task_name",
-    "category": "miga/category",
-    "strategy": "miga/strategy",
-    "success": "miga/success",
-    "failure_mode": "miga/failure_mode",
-    "origin": "miga/origin",
-    "seed": "miga/seed",
-}
+#: ``EPISODE_COLUMNS`` (from :mod:`miga_taxonomy.keys`): field -> column of the episodes table
 #: python type of each per-episode field
 EPISODE_FIELD_TYPES = {
     "platform": str,
@@ -94,6 +91,7 @@ EPISODE_FIELD_TYPES = {
     "failure_mode": str,
     "origin": str,
     "seed": int,
+    "gripper_description": str,
 }
 
 TASK_CATEGORIES = ("flat", "stacked", "constrained", "semantic", "other")
@@ -127,6 +125,8 @@ def miga_features(
     depth_cameras: Sequence[str] = DEFAULT_CAMERAS,
     env_state_dim: int | None = None,
     use_videos: bool = True,
+    vocabulary: Mapping[str, Sequence[str]] | None = None,
+    substep_vocabulary: Sequence[str] | None = None,
 ) -> dict[str, dict]:
     """The LeRobot ``features`` dict of a MiGA dataset.
 
@@ -155,28 +155,72 @@ def miga_features(
     if env_state_dim:
         features[ENV_STATE_KEY] = {"dtype": "float32", "shape": (int(env_state_dim),), "names": None}
     features[ACTION_KEY] = {"dtype": "float32", "shape": (ACTION_DIM,), "names": list(ACTION_NAMES)}
-    features.update(identity_features())
+    features.update(identity_features(vocabulary, substep_vocabulary))
     return features
 
 
-def identity_features() -> dict[str, dict]:
-    """The gripper-identity and sub-step features (what ``miga-tag`` adds to any dataset)."""
-    out = {key: {"dtype": "int64", "shape": (1,), "names": [level]} for level, key in GRIPPER_KEYS.items()}
-    out[SUBSTEP_KEY] = {"dtype": "int64", "shape": (1,), "names": ["substep"]}
+def default_vocabulary() -> dict[str, list[str]]:
+    """The whole taxonomy's gripper vocabulary (level -> names): every writer's default."""
+    return default_taxonomy().vocabulary()
+
+
+def default_substep_vocabulary() -> list[str]:
+    """The whole taxonomy's sub-step vocabulary: every writer's default."""
+    return default_taxonomy().substep_vocabulary()
+
+
+def check_vocabulary(vocabulary: Mapping[str, Sequence[str]]) -> dict[str, list[str]]:
+    """``vocabulary`` as level -> list of names; an error naming what is wrong otherwise."""
+    if not isinstance(vocabulary, Mapping) or set(vocabulary) != set(GRIPPER_LEVELS):
+        got = sorted(vocabulary) if isinstance(vocabulary, Mapping) else type(vocabulary).__name__
+        raise MigaFormatError(
+            f"a gripper vocabulary needs exactly the levels {list(GRIPPER_LEVELS)}, got {got}"
+        )
+    out = {}
+    for level in GRIPPER_LEVELS:
+        names = [str(n) for n in vocabulary[level]]
+        if not names or len(set(names)) != len(names):
+            raise MigaFormatError(f"vocabulary[{level!r}] must list distinct names, got {names}")
+        out[level] = names
+    return out
+
+
+def identity_features(
+    vocabulary: Mapping[str, Sequence[str]] | None = None, substep_vocabulary: Sequence[str] | None = None
+) -> dict[str, dict]:
+    """The gripper-identity and sub-step features (what ``miga-tag`` adds to any dataset).
+
+    Each feature stores the vocabulary its values index into in its ``names``; the default is the
+    whole taxonomy's (``default_taxonomy().vocabulary()`` / ``.substep_vocabulary()``), so
+    datasets written with the same taxonomy have identical features.
+    """
+    vocab = check_vocabulary(default_vocabulary() if vocabulary is None else vocabulary)
+    subs = list(default_substep_vocabulary() if substep_vocabulary is None else substep_vocabulary)
+    if not subs:
+        raise MigaFormatError("the sub-step vocabulary is empty; the taxonomy has no [substep.*] entries")
+    out = {GRIPPER_KEYS[level]: vocabulary_feature(vocab[level]) for level in GRIPPER_LEVELS}
+    out[SUBSTEP_KEY] = vocabulary_feature(subs)
     return out
 
 
 def index_keys() -> tuple[str, ...]:
-    """Frame columns that index into a vocabulary of ``meta/miga.json``."""
+    """Frame columns whose values index into a vocabulary stored in their feature's ``names``."""
     return (*GRIPPER_KEYS.values(), SUBSTEP_KEY)
 
 
 def check_format_version(version: object, where: str = MIGA_INFO_PATH) -> None:
+    """A clear error unless ``version`` is a format this code reads (1.x points at the upgrade)."""
     if not isinstance(version, str) or not version.split(".")[0].isdigit():
         raise MigaFormatError(
             f"{where}: format_version must be a string like {FORMAT_VERSION!r}, got {version!r}"
         )
     major = int(version.split(".")[0])
+    if major < SUPPORTED_FORMAT_MAJOR:
+        raise MigaFormatError(
+            f"{where}: format_version {version!r} is an older MiGA layout (its gripper and sub-step "
+            f"vocabularies live only in meta/miga.json, not in the features' names); upgrade the dataset "
+            f"in place with `{REPAIR_COMMAND}`"
+        )
     if major != SUPPORTED_FORMAT_MAJOR:
         raise MigaFormatError(
             f"{where}: format_version {version!r} is not supported by this version of lerobot_gvla "

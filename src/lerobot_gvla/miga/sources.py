@@ -71,11 +71,14 @@ class Frame:
 
 @dataclass
 class EpisodeHeader:
-    instruction: str  # the gripper-specific language instruction (LeRobot ``task``)
+    #: the LeRobot ``task``: the objective only, identical for every gripper on a task
+    instruction: str
     task_name: str
     category: str
     strategy: str
     substep_descriptions: dict[str, str] = field(default_factory=dict)
+    #: the gripper-specific text (``miga/gripper_description``); None: the taxonomy's description
+    gripper_description: str | None = None
 
 
 class Episode(abc.ABC):
@@ -168,6 +171,8 @@ class SyntheticSource(EpisodeSource):
 
     name = "synthetic"
     TASKS = {"SyntheticLift": "flat", "SyntheticStack": "stacked"}
+    #: the gripper-agnostic objective of each task (the LeRobot ``task``)
+    INSTRUCTIONS = {"SyntheticLift": "lift the box", "SyntheticStack": "lift the box off the stack"}
     SUBSTEPS = {
         "approach": "move the end effector above the object",
         "grasp": "close the gripper on the object",
@@ -222,14 +227,16 @@ class _SyntheticEpisode(Episode):
 
         self.source, self.spec = source, spec
         self.rng = np.random.default_rng(spec.seed)
-        gtype = default_taxonomy().type_of(spec.cell.gripper)
+        tax = default_taxonomy()
+        gtype = tax.type_of(spec.cell.gripper)
         verb = "suction-lift" if gtype == "suction" else "grasp and lift"
         self.header = EpisodeHeader(
-            instruction=f"{verb} the box with the {spec.cell.gripper.replace('_', ' ')}",
+            instruction=SyntheticSource.INSTRUCTIONS[spec.cell.task],
             task_name=spec.cell.task,
             category=SyntheticSource.TASKS[spec.cell.task],
             strategy=f"{gtype}_top_down",
             substep_descriptions=dict(SyntheticSource.SUBSTEPS),
+            gripper_description=f"{verb} the box with {tax.instance(spec.cell.gripper).description}",
         )
 
     def frames(self) -> Iterator[Frame]:
@@ -461,15 +468,16 @@ class _ExpertEpisode(Episode):
                 self.expert = make(env, noise=source.noise, seed=spec.seed)
         u = env.unwrapped
         gtype = _type_of(spec.cell.gripper)
+        # the labels the expert declares (each must be in the dataset's sub-step vocabulary)
         descriptions = dict(getattr(self.expert, "substep_descriptions", None) or {})
-        if self.injected:
-            descriptions.setdefault(self.injected, f"injected failure: {self.injected.replace('_', ' ')}")
         self.header = EpisodeHeader(
             instruction=str(getattr(u, "task_description", None) or getattr(env, "task_description", "")),
             task_name=spec.cell.task,
             category=str(getattr(u, "category", "other")),
             strategy=str(getattr(self.expert, "strategy", None) or f"{spec.cell.task}:{gtype}"),
             substep_descriptions=descriptions,
+            # the env's gripper-specific text; absent: the writer takes the taxonomy's description
+            gripper_description=getattr(u, "gripper_description", None) or None,
         )
         if not self.header.instruction:
             raise MigaFormatError(f"env {spec.cell.task} gave no task_description")

@@ -1,8 +1,12 @@
 """``miga-tag``: make any LeRobotDataset v3.0 a MiGA dataset, in place and atomically.
 
 Tagging adds the identity frame columns (``observation.gripper.platform`` / ``.type`` /
-``.instance``, and ``substep_index`` set to the single sub-step ``unsegmented``), their
-statistics, the per-episode ``miga/...`` columns and ``meta/miga.json``. Videos are untouched.
+``.instance``, and ``substep_index`` set to the sub-step ``unsegmented``), their statistics, the
+per-episode ``miga/...`` columns (the LeRobot task stays the episode's instruction; the
+gripper-specific text goes to ``miga/gripper_description``) and ``meta/miga.json``. The features
+store the whole taxonomy's vocabularies in their ``names``, so two datasets tagged with different
+grippers have identical features and LeRobot's own ``aggregate_datasets`` merges them with every
+frame keeping its gripper. Videos are untouched.
 
 Atomicity: the new ``meta/`` and ``data/`` are built in ``<root>/.miga-tag-staging`` and swapped in
 with four renames (old folders parked in ``<root>/.miga-tag-backup``). An error before the swap
@@ -25,7 +29,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from lerobot_gvla.miga.episodes import atomic_write_table, hf_features_metadata_add, write_episode_columns
-from lerobot_gvla.miga.metadata import MigaInfo, gripper_entries, read_miga_info, write_miga_info
+from lerobot_gvla.miga.metadata import MigaInfo, read_miga_info, write_miga_info
 from lerobot_gvla.miga.schema import (
     ACTION_DIM,
     ACTION_KEY,
@@ -35,13 +39,13 @@ from lerobot_gvla.miga.schema import (
     IMAGE_KEY_PREFIX,
     MIGA_INFO_PATH,
     NATIVE_LAYOUT,
+    REPAIR_COMMAND,
     STATE_DIM,
     STATE_KEY,
     STATE_LAYOUT,
     SUBSTEP_KEY,
     TASK_CATEGORIES,
     UNSEGMENTED,
-    UNSEGMENTED_DESCRIPTION,
     MigaFormatError,
     identity_features,
 )
@@ -55,10 +59,10 @@ READY = "READY"
 SWAPPED = ("meta", "data")
 
 
-def recover(root: str | os.PathLike) -> str | None:
-    """Finish or undo a tag swap interrupted by a crash; returns what was done (or ``None``)."""
+def recover(root: str | os.PathLike, staging_name: str = STAGING, backup_name: str = BACKUP) -> str | None:
+    """Finish or undo a swap interrupted by a crash; returns what was done (or ``None``)."""
     root = Path(root)
-    staging, backup = root / STAGING, root / BACKUP
+    staging, backup = root / staging_name, root / backup_name
     if not staging.exists() and not backup.exists():
         return None
     action = "cleaned"
@@ -79,8 +83,35 @@ def recover(root: str | os.PathLike) -> str | None:
                 action = "rolled back"
     shutil.rmtree(staging, ignore_errors=True)
     shutil.rmtree(backup, ignore_errors=True)
-    logger.warning("%s: an interrupted miga-tag was %s", root, action)
+    logger.warning("%s: an interrupted update (%s) was %s", root, staging_name, action)
     return action
+
+
+def swap_in(root: Path, staging: Path, backup: Path, names: tuple[str, ...] = SWAPPED) -> None:
+    """Replace ``root/<name>`` by ``staging/<name>`` for each name, rolling back on an error.
+
+    ``staging`` must carry a READY marker once complete: :func:`recover` then finishes a swap that
+    a crash interrupted, and undoes one that had no complete staging folder.
+    """
+    shutil.rmtree(backup, ignore_errors=True)
+    backup.mkdir()
+    moved: list[str] = []
+    try:
+        for name in names:
+            os.rename(root / name, backup / name)
+            moved.append(name)
+            os.rename(staging / name, root / name)
+    except BaseException:
+        for name in moved:  # roll back
+            if (root / name).exists() and (backup / name).exists():
+                shutil.rmtree(root / name)
+            if (backup / name).exists():
+                os.rename(backup / name, root / name)
+        shutil.rmtree(staging, ignore_errors=True)
+        shutil.rmtree(backup, ignore_errors=True)
+        raise
+    shutil.rmtree(staging, ignore_errors=True)
+    shutil.rmtree(backup, ignore_errors=True)
 
 
 def _stats_for(values_per_episode: list[np.ndarray]) -> list[dict[str, np.ndarray]]:
@@ -90,6 +121,26 @@ def _stats_for(values_per_episode: list[np.ndarray]) -> list[dict[str, np.ndarra
         get_feature_stats(v, axis=0, keepdims=True, quantile_list=DEFAULT_QUANTILES)
         for v in values_per_episode
     ]
+
+
+def layout_from_features(features: dict[str, dict]) -> tuple[list[str], list[str], str, str]:
+    """``(cameras, depth cameras, state layout, action layout)`` read from LeRobot features."""
+    cams = [
+        k[len(IMAGE_KEY_PREFIX) :]
+        for k, ft in features.items()
+        if k.startswith(IMAGE_KEY_PREFIX) and ft["dtype"] in ("video", "image")
+    ]
+    rgb = [c for c in cams if not ((features[IMAGE_KEY_PREFIX + c].get("info") or {}).get("is_depth_map"))]
+    depth = [c[: -len(DEPTH_SUFFIX)] if c.endswith(DEPTH_SUFFIX) else c for c in cams if c not in rgb]
+    depth = [c for c in depth if IMAGE_KEY_PREFIX + c + DEPTH_SUFFIX in features]
+
+    def _is(key: str, dim: int) -> bool:
+        ft = features.get(key) or {}
+        return ft.get("dtype") == "float32" and list(ft.get("shape", [])) == [dim]
+
+    state = STATE_LAYOUT if _is(STATE_KEY, STATE_DIM) else NATIVE_LAYOUT
+    action = ACTION_LAYOUT if _is(ACTION_KEY, ACTION_DIM) else NATIVE_LAYOUT
+    return rgb, depth, state, action
 
 
 def tag_dataset(
@@ -103,8 +154,13 @@ def tag_dataset(
     success: bool = True,
     retag: bool = False,
     taxonomy: Taxonomy | None = None,
+    gripper_description: str | None = None,
 ) -> Path:
-    """Tag every episode of the LeRobotDataset at ``root`` with one platform and gripper instance."""
+    """Tag every episode of the LeRobotDataset at ``root`` with one platform and gripper instance.
+
+    ``gripper_description`` is the gripper-specific text stored per episode (default: the
+    instance's taxonomy description); the LeRobot task of each episode is left as it is.
+    """
     root = Path(root)
     taxonomy = taxonomy or default_taxonomy()
     # --- checks, before any work ------------------------------------------------------------------
@@ -121,6 +177,9 @@ def tag_dataset(
         raise MigaFormatError(f"--category {category!r} is not one of {', '.join(TASK_CATEGORIES)}")
     if not strategy:
         raise MigaFormatError("--strategy must be a non-empty string")
+    if gripper_description is not None and not str(gripper_description).strip():
+        raise MigaFormatError("--gripper_description must be a non-empty string (or left out)")
+    description = gripper_description or taxonomy.instance(gripper).description or gripper.replace("_", " ")
     info = json.loads(info_path.read_text())
     if info.get("codebase_version") != "v3.0":
         raise MigaFormatError(
@@ -131,51 +190,36 @@ def tag_dataset(
     already = (root / MIGA_INFO_PATH).is_file()
     present = [k for k in (*GRIPPER_KEYS.values(), SUBSTEP_KEY) if k in features]
     if already and not retag:
-        old = read_miga_info(root)
         raise MigaFormatError(
-            f"{root} is already a MiGA dataset (instances {old.vocabulary.get('instance')}); "
-            "pass --retag=true to replace its gripper identity"
+            f"{root} is already a MiGA dataset; pass --retag=true to replace its gripper identity"
         )
     if present and not already:
         raise MigaFormatError(
-            f"{root} already has column(s) {present} but no meta/miga.json; refusing to overwrite them"
+            f"{root} already has column(s) {present} but no meta/miga.json (a LeRobot tool may have dropped "
+            f"it); rebuild it with `{REPAIR_COMMAND}` instead, or retag after the repair"
         )
 
     # --- the new metadata -------------------------------------------------------------------------
     old_info = read_miga_info(root) if already else None
-    new = MigaInfo()
-    plats, types, insts = gripper_entries(taxonomy, [platform], [gripper])
-    new.platforms, new.gripper_types, new.gripper_instances = plats, types, insts
-    new.vocabulary = {"platform": [platform], "type": [gtype], "instance": [gripper]}
+    old_substeps = old_info.substep_vocabulary if old_info is not None else None
+    new = MigaInfo.for_vocabulary(taxonomy=taxonomy, known=old_info)
     if old_info is not None:
-        new.substep_vocabulary = list(old_info.substep_vocabulary)
-        new.substep_descriptions = dict(old_info.substep_descriptions)
         new.provenance = dict(old_info.provenance)
-    else:
-        new.add_substep(UNSEGMENTED, UNSEGMENTED_DESCRIPTION)
-    cams = [
-        k[len(IMAGE_KEY_PREFIX) :]
-        for k, ft in features.items()
-        if k.startswith(IMAGE_KEY_PREFIX) and ft["dtype"] in ("video", "image")
-    ]
-    new.cameras = [
-        c for c in cams if not ((features[IMAGE_KEY_PREFIX + c].get("info") or {}).get("is_depth_map"))
-    ]
-    new.depth_cameras = [
-        c[: -len(DEPTH_SUFFIX)] if c.endswith(DEPTH_SUFFIX) else c for c in cams if c not in new.cameras
-    ]
-    new.depth_cameras = [c for c in new.depth_cameras if IMAGE_KEY_PREFIX + c + DEPTH_SUFFIX in features]
-
-    def _is(key: str, dim: int) -> bool:
-        ft = features.get(key) or {}
-        return ft.get("dtype") == "float32" and list(ft.get("shape", [])) == [dim]
-
-    new.state_layout = STATE_LAYOUT if _is(STATE_KEY, STATE_DIM) else NATIVE_LAYOUT
-    new.action_layout = ACTION_LAYOUT if _is(ACTION_KEY, ACTION_DIM) else NATIVE_LAYOUT
+        new.environment_state_dims = dict(old_info.environment_state_dims)
+    # a retagged dataset keeps its sub-step labels, by name
+    substep_map = None
+    if old_substeps is not None and SUBSTEP_KEY in features:
+        substep_map = np.array([new.substep_index(n) for n in old_substeps], dtype=np.int64)
+    unsegmented = new.substep_index(UNSEGMENTED)
+    new.cameras, new.depth_cameras, new.state_layout, new.action_layout = layout_from_features(features)
     history = list(new.provenance.get("tagged", []))
     history.append({"platform": platform, "instance": gripper, "type": gtype})
     new.provenance["tagged"] = history
-    values = {GRIPPER_KEYS["platform"]: 0, GRIPPER_KEYS["type"]: 0, GRIPPER_KEYS["instance"]: 0}
+    values = {
+        GRIPPER_KEYS["platform"]: new.index("platform", platform),
+        GRIPPER_KEYS["type"]: new.index("type", gtype),
+        GRIPPER_KEYS["instance"]: new.index("instance", gripper),
+    }
 
     staging, backup = root / STAGING, root / BACKUP
     shutil.rmtree(staging, ignore_errors=True)
@@ -189,10 +233,15 @@ def tag_dataset(
             ep = table.column("episode_index").to_numpy()
             n = table.num_rows
             new_cols: dict[str, np.ndarray] = {k: np.full(n, v, dtype=np.int64) for k, v in values.items()}
-            if SUBSTEP_KEY in table.column_names:
-                new_cols[SUBSTEP_KEY] = table.column(SUBSTEP_KEY).to_numpy().astype(np.int64)
+            if SUBSTEP_KEY in table.column_names and substep_map is not None:
+                old = table.column(SUBSTEP_KEY).to_numpy().astype(np.int64)
+                if n and (old.min() < 0 or old.max() >= len(substep_map)):
+                    raise MigaFormatError(
+                        f"{path}: {SUBSTEP_KEY} holds indices outside the sub-step vocabulary"
+                    )
+                new_cols[SUBSTEP_KEY] = substep_map[old]
             else:
-                new_cols[SUBSTEP_KEY] = np.zeros(n, dtype=np.int64)
+                new_cols[SUBSTEP_KEY] = np.full(n, unsegmented, dtype=np.int64)
             for col, arr in new_cols.items():
                 a = pa.array(arr, type=pa.int64())
                 if col in table.column_names:
@@ -242,10 +291,11 @@ def tag_dataset(
                     "failure_mode": "" if success else "natural",
                     "origin": "tagged",
                     "seed": -1,
+                    "gripper_description": description,
                 }
         write_episode_columns(staging, episode_meta)
         # info.json and stats.json
-        info["features"] = {**features, **identity_features()}
+        info["features"] = {**features, **identity_features(new.vocabulary, new.substep_vocabulary)}
         for _k, ft in info["features"].items():
             if isinstance(ft.get("shape"), tuple):
                 ft["shape"] = list(ft["shape"])
@@ -263,23 +313,5 @@ def tag_dataset(
         raise
 
     # --- swap ----------------------------------------------------------------------------------
-    shutil.rmtree(backup, ignore_errors=True)
-    backup.mkdir()
-    moved: list[str] = []
-    try:
-        for name in SWAPPED:
-            os.rename(root / name, backup / name)
-            moved.append(name)
-            os.rename(staging / name, root / name)
-    except BaseException:
-        for name in moved:  # roll back
-            if (root / name).exists() and (backup / name).exists():
-                shutil.rmtree(root / name)
-            if (backup / name).exists():
-                os.rename(backup / name, root / name)
-        shutil.rmtree(staging, ignore_errors=True)
-        shutil.rmtree(backup, ignore_errors=True)
-        raise
-    shutil.rmtree(staging, ignore_errors=True)
-    shutil.rmtree(backup, ignore_errors=True)
+    swap_in(root, staging, backup)
     return root

@@ -7,15 +7,22 @@ Checks, in order (a failed structural check stops the checks that depend on it):
 2. Features: state (8,) / action (7,) float32, the identity columns int64 (1,), every camera of
    ``meta/miga.json`` as an RGB feature and every depth camera as a LeRobot depth feature
    (``is_depth_map`` with a ``depth_unit``).
-3. ``meta/miga.json``: format version, vocabularies (unique names, types consistent with instances),
-   gripper descriptors, sub-step vocabulary with a description for each entry.
-4. Per-episode metadata: every ``miga/...`` column present and typed, names in the vocabulary,
-   category valid, success flag a boolean, failure mode consistent with it.
-5. Frames: identity indices in range, constant in an episode and equal to the episode's names;
-   every frame labelled with a valid sub-step.
-6. Statistics (``meta/stats.json`` and the per-episode ``stats/...`` columns): every feature, every
+3. Vocabularies of record: the ``names`` of the ``observation.gripper.*`` and ``substep_index``
+   features (``{"vocabulary": [...]}``).
+4. ``meta/miga.json``: present (a LeRobot tool that dropped it is named, with ``miga-repair`` as
+   the fix), format version, its cached vocabularies equal to the features', gripper
+   descriptors, a description for each sub-step.
+5. Per-episode metadata: every ``miga/...`` column present (the ones a LeRobot edit dropped are
+   listed together) and typed, names in the vocabulary, category valid, success flag a boolean,
+   failure mode consistent with it.
+6. Frames, read through the features' vocabularies: identity indices in range, constant in an
+   episode and equal to the episode's ``miga/platform|type|instance`` names; every frame labelled
+   with a sub-step of the sub-step vocabulary.
+7. Statistics (``meta/stats.json`` and the per-episode ``stats/...`` columns): every feature, every
    statistic including the quantiles q01..q99, shapes, ordering, and min / max / mean / count
-   against the data.
+   against the data. LeRobot's own bookkeeping columns (``index``, ``episode_index``, ...) are
+   left out of the comparison with the data: LeRobot's edit tools leave their global statistics
+   stale, which is no MiGA problem.
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from lerobot_gvla.miga.episodes import data_files, episode_files
+from lerobot_gvla.miga.metadata import dataset_vocabularies
 from lerobot_gvla.miga.schema import (
     ACTION_DIM,
     ACTION_KEY,
@@ -47,6 +55,7 @@ from lerobot_gvla.miga.schema import (
     MIGA_INFO_PATH,
     NATIVE_LAYOUT,
     ORIGINS,
+    REPAIR_COMMAND,
     STATE_DIM,
     STATE_KEY,
     STATE_LAYOUT,
@@ -88,6 +97,17 @@ class _Report:
             self.problems.append(Problem(where, f"(more problems like the above are not listed: {kind})"))
 
 
+#: LeRobot's own per-frame columns; its edit tools leave their global statistics stale
+BOOKKEEPING_KEYS = ("timestamp", "frame_index", "episode_index", "index", "task_index")
+#: what LeRobot's tools drop (``meta/miga.json``; the extra episode columns for some)
+LEROBOT_TOOLS_HINT = (
+    "LeRobot's aggregate_datasets / lerobot-edit-dataset (merge, delete_episodes, split, remove_feature) "
+    "copy only info.json, stats.json, tasks and the episodes table"
+)
+#: per-episode fields that repair restores from the frames (and the taxonomy) when their columns are gone
+RESTORABLE_FIELDS = ("platform", "type", "instance", "gripper_description")
+
+
 def validate_dataset(
     root: str | os.PathLike, *, taxonomy: Taxonomy | None = None, check_data: bool = True
 ) -> list[Problem]:
@@ -99,27 +119,53 @@ def validate_dataset(
         return [Problem(str(root), "dataset folder does not exist")]
 
     info = _load_json(root / "meta" / "info.json", rep)
-    miga = _load_json(root / MIGA_INFO_PATH, rep, hint="not a MiGA dataset; make it one with miga-tag")
     if info is None:
         return rep.problems
     features: dict[str, dict] = info.get("features", {})
+    vocab = _feature_vocabularies(features, rep)
+    if vocab["vocabulary"] is not None and not (root / MIGA_INFO_PATH).is_file():
+        rep.add(
+            MIGA_INFO_PATH,
+            f"missing: the features carry a gripper identity, so a LeRobot tool dropped this file ({LEROBOT_TOOLS_HINT}); "
+            f"rebuild it with `{REPAIR_COMMAND}`",
+        )
+        miga = None
+    else:
+        miga = _load_json(root / MIGA_INFO_PATH, rep, hint="not a MiGA dataset; make it one with miga-tag")
+    if vocab["vocabulary"] is None and isinstance(miga, dict):  # an older layout: check against its record
+        vocab = {
+            "vocabulary": miga.get("vocabulary") if isinstance(miga.get("vocabulary"), dict) else None,
+            "substep_vocabulary": vocab["substep_vocabulary"] or miga.get("substep_vocabulary"),
+        }
     if info.get("codebase_version") != "v3.0":
         rep.add("meta/info.json", f"codebase_version is {info.get('codebase_version')!r}, expected 'v3.0'")
 
     episodes = _check_episodes_table(root, info, rep)
     _check_features(features, miga, rep)
     if miga is not None:
-        _check_miga_info(miga, taxonomy, rep)
-    if episodes is not None and miga is not None:
-        _check_episode_metadata(episodes, miga, rep)
+        _check_miga_info(miga, vocab, taxonomy, rep)
+    if episodes is not None and vocab["vocabulary"] is not None:
+        _check_episode_metadata(episodes, vocab, miga or {}, rep)
     frame_cols = None
     if check_data and episodes is not None:
         frame_cols = _check_data(root, info, episodes, rep)
-        if miga is not None and frame_cols is not None:
-            _check_frames(frame_cols, episodes, miga, rep)
+        if frame_cols is not None and vocab["vocabulary"] is not None:
+            _check_frames(frame_cols, episodes, vocab, miga or {}, rep)
         _check_videos(root, info, episodes, rep)
     _check_stats(root, info, episodes, frame_cols, rep)
     return rep.problems
+
+
+def _feature_vocabularies(features: dict, rep: _Report) -> dict[str, Any]:
+    """The vocabularies of record (the features' ``names``); unreadable ones are reported."""
+    out: dict[str, Any] = {"vocabulary": None, "substep_vocabulary": None}
+    try:
+        vocab, subs = dataset_vocabularies(features)
+    except MigaFormatError as err:
+        rep.add("meta/info.json features", str(err).split(": ", 1)[-1])
+        return out
+    out["vocabulary"], out["substep_vocabulary"] = vocab, subs
+    return out
 
 
 # --- helpers ------------------------------------------------------------------------------------
@@ -266,20 +312,31 @@ def _unique_names(names: Any, where: str, what: str, rep: _Report) -> list[str]:
     return names
 
 
-def _check_miga_info(miga: dict, taxonomy: Taxonomy, rep: _Report) -> None:
+def _check_miga_info(miga: dict, record: dict[str, Any], taxonomy: Taxonomy, rep: _Report) -> None:
     where = MIGA_INFO_PATH
     try:
         check_format_version(miga.get("format_version"), where)
     except MigaFormatError as err:
         rep.add(where, str(err).split(": ", 1)[-1])
-    vocab = miga.get("vocabulary")
-    if not isinstance(vocab, dict):
+    cached = miga.get("vocabulary")
+    if not isinstance(cached, dict):
         rep.add(where, f"missing 'vocabulary' with levels {list(GRIPPER_LEVELS)}")
-        vocab = {}
+        cached = {}
     for level in GRIPPER_LEVELS:
-        if level not in vocab:
+        if level not in cached:
             rep.add(where, f"vocabulary has no {level!r} level")
-        _unique_names(vocab.get(level, []), where, f"vocabulary[{level!r}]", rep)
+        _unique_names(cached.get(level, []), where, f"vocabulary[{level!r}]", rep)
+    vocab = record["vocabulary"] or cached
+    for name, ours, theirs in (
+        ("vocabulary", cached, vocab),
+        ("substep_vocabulary", miga.get("substep_vocabulary"), record["substep_vocabulary"]),
+    ):
+        if theirs is not None and ours != theirs:
+            rep.add(
+                where,
+                f"its cached {name} {ours!r} differs from the features' names {theirs!r} (the vocabularies "
+                f"of record); rebuild it with `{REPAIR_COMMAND}`",
+            )
     for name, allowed in (
         ("state_layout", (STATE_LAYOUT, NATIVE_LAYOUT)),
         ("action_layout", (ACTION_LAYOUT, NATIVE_LAYOUT)),
@@ -319,7 +376,8 @@ def _check_miga_info(miga: dict, taxonomy: Taxonomy, rep: _Report) -> None:
     for name in vocab.get("platform", []):
         if name not in (miga.get("platforms") or {}):
             rep.add(where, f"platform {name!r} of the vocabulary has no entry in platforms")
-    subs = _unique_names(miga.get("substep_vocabulary", []), where, "substep_vocabulary", rep)
+    _unique_names(miga.get("substep_vocabulary", []), where, "substep_vocabulary", rep)
+    subs = record["substep_vocabulary"] or miga.get("substep_vocabulary") or []
     descs = miga.get("substep_descriptions") or {}
     for name in subs:
         if not isinstance(descs.get(name), str) or not descs.get(name):
@@ -328,12 +386,24 @@ def _check_miga_info(miga: dict, taxonomy: Taxonomy, rep: _Report) -> None:
         _unique_names(miga.get(cam_list, []), where, cam_list, rep)
 
 
-def _check_episode_metadata(episodes: list[dict], miga: dict, rep: _Report) -> None:
-    vocab = miga.get("vocabulary") or {}
+def _check_episode_metadata(episodes: list[dict], record: dict[str, Any], miga: dict, rep: _Report) -> None:
+    vocab = record["vocabulary"] or {}
     insts = miga.get("gripper_instances") or {}
     missing_cols = [c for c in EPISODE_COLUMNS.values() if c not in episodes[0]] if episodes else []
-    for col in missing_cols:
-        rep.add("meta/episodes", f"missing per-episode column {col!r}")
+    if missing_cols:
+        restorable = [EPISODE_COLUMNS[f] for f in RESTORABLE_FIELDS if EPISODE_COLUMNS[f] in missing_cols]
+        lost = [c for c in missing_cols if c not in restorable]
+        how = (
+            f"; `{REPAIR_COMMAND}` restores {restorable} from the frames' ids and the taxonomy"
+            if restorable
+            else ""
+        )
+        lost_note = f" and reports {lost} as not restorable (LeRobot kept no copy)" if lost else ""
+        rep.add(
+            "meta/episodes",
+            f"missing per-episode column(s) {missing_cols} (LeRobot's delete_episodes and split_dataset "
+            f"rebuild the episodes table without extra columns){how}{lost_note}",
+        )
     for r in episodes:
         e = r.get("episode_index")
         where = f"meta/episodes episode {e}"
@@ -424,9 +494,11 @@ def _check_data(root: Path, info: dict, episodes: list[dict], rep: _Report) -> d
     return out
 
 
-def _check_frames(cols: dict[str, np.ndarray], episodes: list[dict], miga: dict, rep: _Report) -> None:
-    vocab = miga.get("vocabulary") or {}
-    subs = miga.get("substep_vocabulary") or []
+def _check_frames(
+    cols: dict[str, np.ndarray], episodes: list[dict], record: dict[str, Any], miga: dict, rep: _Report
+) -> None:
+    vocab = record["vocabulary"] or {}
+    subs = record["substep_vocabulary"] or []
     ep = cols.get("episode_index")
     fi = cols.get("frame_index")
     if ep is None:
@@ -460,7 +532,8 @@ def _check_frames(cols: dict[str, np.ndarray], episodes: list[dict], miga: dict,
             elif 0 <= u[0] < len(names) and isinstance(expected, str) and names[u[0]] != expected:
                 rep.add(
                     f"data episode {int(e)}",
-                    f"{key} says {names[u[0]]!r} but the episode metadata says {expected!r}",
+                    f"{key}={int(u[0])} reads {names[u[0]]!r} in the features' vocabulary but the episode's "
+                    f"{EPISODE_COLUMNS[level]} says {expected!r}",
                     kind=f"match {key}",
                 )
     dims = miga.get("environment_state_dims") or {}
@@ -482,7 +555,7 @@ def _check_frames(cols: dict[str, np.ndarray], episodes: list[dict], miga: dict,
         for i in bad[:5]:
             rep.add(
                 f"data episode {int(ep[i])} frame {int(fi[i])}",
-                f"{SUBSTEP_KEY}={int(vals[i])} is outside substep_vocabulary (0..{len(subs) - 1})",
+                f"{SUBSTEP_KEY}={int(vals[i])} is outside the sub-step vocabulary (0..{len(subs) - 1})",
                 kind="range substep",
             )
         if len(bad) > 5:
@@ -596,6 +669,7 @@ def _check_stats(
                 arrs is None
                 or cols is None
                 or key not in cols
+                or key in BOOKKEEPING_KEYS  # LeRobot's edits leave these stale: not a MiGA problem
                 or features[key].get("dtype") in ("video", "image")
             ):
                 continue

@@ -32,6 +32,7 @@ from lerobot_gvla.miga.schema import (
     DEFAULT_CAMERAS,
     ENV_STATE_KEY,
     GRIPPER_KEYS,
+    GRIPPER_LEVELS,
     ORIGINS,
     STATE_DIM,
     STATE_KEY,
@@ -492,6 +493,8 @@ class MigaDatasetWriter:
         use_videos: bool = True,
         taxonomy: Taxonomy | None = None,
         info: MigaInfo | None = None,
+        vocabulary: Mapping[str, Sequence[str]] | None = None,
+        substep_vocabulary: Sequence[str] | None = None,
         origin: str = "generated",
         robot_type: str | None = None,
         vcodec: str | None = None,
@@ -515,8 +518,20 @@ class MigaDatasetWriter:
         self.cameras = list(cameras)
         self.depth_cameras = list(depth_cameras)
         self.env_state_dim = env_state_dim
-        self.features = miga_features(image_size, self.cameras, self.depth_cameras, env_state_dim, use_videos)
-        self.info = info or MigaInfo()
+        if info is None:
+            info = MigaInfo.for_vocabulary(vocabulary, substep_vocabulary, self.taxonomy)
+        elif vocabulary is not None or substep_vocabulary is not None:
+            raise MigaFormatError("give either info or vocabulary / substep_vocabulary, not both")
+        self.info = info
+        self.features = miga_features(
+            image_size,
+            self.cameras,
+            self.depth_cameras,
+            env_state_dim,
+            use_videos,
+            vocabulary=self.info.vocabulary,
+            substep_vocabulary=self.info.substep_vocabulary,
+        )
         self.info.cameras = list(self.cameras)
         self.info.depth_cameras = list(self.depth_cameras)
         if self.depth_cameras and image_size is not None and min(np.atleast_1d(image_size)) < 48:
@@ -573,8 +588,14 @@ class MigaDatasetWriter:
         strategy: str = "unspecified",
         seed: int = -1,
         origin: str | None = None,
+        gripper_description: str | None = None,
     ) -> None:
-        """Start an episode of ``instance`` on ``platform``; ``task`` is the language instruction."""
+        """Start an episode of ``instance`` on ``platform``.
+
+        ``task`` is the language instruction that reaches every policy: the objective only, the
+        same for every gripper. ``gripper_description`` is the gripper-specific text (the
+        ``language`` baseline's prompt); ``None`` takes the instance's taxonomy description.
+        """
         if self._current is not None:
             raise RuntimeError("begin_episode() called twice without end_episode() / abort_episode()")
         if not isinstance(task, str) or not task.strip():
@@ -583,16 +604,16 @@ class MigaDatasetWriter:
             raise MigaFormatError(f"unknown task category {category!r}; valid: {', '.join(TASK_CATEGORIES)}")
         if not isinstance(strategy, str) or not strategy:
             raise MigaFormatError(f"strategy must be a non-empty string, got {strategy!r}")
-        if platform not in self.info.platforms or instance not in self.info.gripper_instances:
-            self.info.add_gripper(platform, instance, self.taxonomy)
-        else:  # already described (possibly a user instance carried by the dataset itself)
-            for level, name in (("platform", platform), ("instance", instance)):
-                if name not in self.info.vocabulary[level]:
-                    self.info.vocabulary[level].append(name)
-            gtype = self.info.type_of(instance)
-            if gtype not in self.info.vocabulary["type"]:
-                self.info.vocabulary["type"].append(gtype)
+        if gripper_description is not None and (
+            not isinstance(gripper_description, str) or not gripper_description.strip()
+        ):
+            raise MigaFormatError(
+                f"gripper_description must be a non-empty string, got {gripper_description!r}"
+            )
+        indices = {"platform": self.info.index("platform", platform)}
+        indices["instance"] = self.info.index("instance", instance)
         gtype = self.info.type_of(instance)
+        indices["type"] = self.info.index("type", gtype)
         self._current = {
             "platform": platform,
             "type": gtype,
@@ -603,11 +624,10 @@ class MigaDatasetWriter:
             "strategy": strategy,
             "seed": int(seed),
             "origin": origin or self.origin,
+            "gripper_description": gripper_description or self.info.description_of(instance),
             "frames": 0,
             "indices": {
-                GRIPPER_KEYS["platform"]: np.array([self.info.index("platform", platform)], dtype=np.int64),
-                GRIPPER_KEYS["type"]: np.array([self.info.index("type", gtype)], dtype=np.int64),
-                GRIPPER_KEYS["instance"]: np.array([self.info.index("instance", instance)], dtype=np.int64),
+                GRIPPER_KEYS[level]: np.array([indices[level]], dtype=np.int64) for level in GRIPPER_LEVELS
             },
         }
 
@@ -666,6 +686,7 @@ class MigaDatasetWriter:
             "failure_mode": failure_mode or "",
             "origin": cur["origin"],
             "seed": cur["seed"],
+            "gripper_description": cur["gripper_description"],
         }
         self._current = None
         return index

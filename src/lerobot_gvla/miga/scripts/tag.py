@@ -29,6 +29,9 @@ class TagConfig:
     task_name: str | None = None
     # success flag of every episode
     success: bool = True
+    # the gripper-specific text of every episode (miga/gripper_description; default: the taxonomy's
+    # description of --gripper). The LeRobot task stays the episode's instruction.
+    gripper_description: str | None = None
     # replace the identity of a dataset that is already MiGA
     retag: bool = False
     # after tagging, push to this hub id or folder
@@ -52,6 +55,7 @@ def _body(cfg: TagConfig) -> int:
         task_name=cfg.task_name,
         success=cfg.success,
         retag=cfg.retag,
+        gripper_description=cfg.gripper_description,
     )
     print(f"{root}: tagged with platform {cfg.platform}, gripper {cfg.gripper}")
     if cfg.push_to:
