@@ -1,4 +1,4 @@
-"""Configuration of the ``gvla`` policy (DESIGN.md section 6, paper section 4).
+"""Configuration of the ``gvla`` policy (paper section 4).
 
 ``GVLAConfig`` is registered with LeRobot's ``PreTrainedConfig`` registry as ``gvla``; LeRobot finds
 ``GVLAPolicy`` in the sibling ``modeling_gvla`` module and ``make_gvla_pre_post_processors`` in
@@ -23,7 +23,14 @@ from lerobot.optim import AdamWConfig, CosineDecayWithWarmupSchedulerConfig
 from lerobot.policies.rtc.configuration_rtc import RTCConfig
 from lerobot.utils.constants import ACTION, OBS_IMAGES, OBS_STATE
 
-from miga_taxonomy import DESCRIPTOR_FIELDS, TaxonomyError, default_taxonomy
+from miga_taxonomy import OBS_GRIPPER_PREFIX
+
+from .vocabulary import (
+    GripperVocabularyError,  # noqa: F401  (re-exported: its historical home)
+    adapt_instance_specs,
+    check_fixed_gripper_keys,
+    resolve_vocabulary,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -31,12 +38,6 @@ BACKBONES = ("pi05", "pi0")
 BACKBONE_SIZES = ("full", "tiny")
 GRIPPER_TOKENIZERS = ("gvla", "none", "mlp", "vqvae", "language", "noise", "padding")
 TRAIN_MODES = ("full", "gripper")
-LEVELS = ("platform", "type", "instance")
-
-# Batch keys of the gripper identity (DESIGN.md section 4): int64 (1,) indices into the vocabulary
-# of whoever produced the batch (a dataset's ``meta/miga.json``, else the package taxonomy).
-OBS_GRIPPER_PREFIX = "observation.gripper."
-GRIPPER_KEYS = {level: f"{OBS_GRIPPER_PREFIX}{level}" for level in LEVELS}
 
 # The shipped offline tokenizer (src/lerobot_gvla/assets/tiny_tokenizer).
 TINY_TOKENIZER = "gvla-tiny"
@@ -102,10 +103,6 @@ ARCHITECTURE_FIELDS = (
     "gripper_descriptors",
     "gripper_descriptions",
 )
-
-
-class GripperVocabularyError(TaxonomyError):
-    """A gripper name or vocabulary that does not fit the checkpoint (lists what would be valid)."""
 
 
 @PreTrainedConfig.register_subclass("gvla")
@@ -231,15 +228,17 @@ class GVLAConfig(PreTrainedConfig):
     gripper_instance_types: dict[str, str] | None = None
     gripper_descriptors: dict[str, list[float]] | None = None
     gripper_descriptions: dict[str, str] | None = None
-    # Vocabulary of the indices the processor receives (the training dataset's); None: taxonomy.
+    # Vocabulary of the training dataset's frame ids (read from its features' names); None: the
+    # dataset has no gripper ids. Never assumed: batches without a declared vocabulary are refused.
     dataset_gripper_vocabulary: dict[str, list[str]] | None = None
     # Gripper used when a batch carries none (a real robot): {"platform", "type", "instance"} names.
     fixed_gripper: dict[str, str] | None = None
 
     # --- adaptation -------------------------------------------------------------------------------------
-    # Unseen gripper instances to add ("name" with its type from the taxonomy or the dataset, or
-    # "name:type"); their tokens start from the mean of their type's instances. Needs `init_from`
-    # when starting from a trained checkpoint.
+    # Gripper instances to adapt to ("name", its type from the taxonomy or the dataset, or
+    # "name:type"): added to the vocabulary when new, and in every case their instance prompt starts
+    # from the mean of their type's other instances. Needs `init_from` to start from a trained
+    # checkpoint.
     adapt_instances: list[str] = field(default_factory=list)
     train_mode: str = "full"  # "full" | "gripper" (only prompts, routers, adapters, gripper head)
 
@@ -300,10 +299,8 @@ class GVLAConfig(PreTrainedConfig):
                 "STATE": mode,
                 "ACTION": mode,
             }
-        if self.fixed_gripper is not None and set(self.fixed_gripper) != set(LEVELS):
-            raise GripperVocabularyError(
-                f"fixed_gripper needs exactly the keys {list(LEVELS)}, got {sorted(self.fixed_gripper)}"
-            )
+        if self.fixed_gripper is not None:
+            check_fixed_gripper_keys(self.fixed_gripper)
 
     def _check_choice(self, name: str, valid: tuple[str, ...]) -> None:
         if getattr(self, name) not in valid:
@@ -391,118 +388,15 @@ class GVLAConfig(PreTrainedConfig):
     def resolve_vocabulary(self, dataset_meta: Any | None = None) -> None:
         """Fill the gripper vocabulary (model side) and the dataset vocabulary (input side).
 
-        A fresh config takes the package taxonomy, extended with any names the dataset adds (their
-        types and descriptors from the dataset's ``meta/miga.json``). ``adapt_instances`` are then
-        appended. Every dataset name must be known to the resulting vocabulary.
+        See :func:`lerobot_gvla.vocabulary.resolve_vocabulary`: the package taxonomy, extended with any
+        names the dataset's features add, then ``adapt_instances``; a dataset with gripper ids but no
+        readable vocabulary is refused.
         """
-        taxonomy = default_taxonomy()
-        dataset_info = read_dataset_gripper_info(dataset_meta) if dataset_meta is not None else None
-        if dataset_info is not None:
-            self.dataset_gripper_vocabulary = dataset_info["vocabulary"]
-        if self.gripper_vocabulary is None:
-            vocab = taxonomy.vocabulary()
-            types = {n: taxonomy.type_of(n) for n in vocab["instance"]}
-            descriptors = {n: list(taxonomy.instance(n).descriptor()) for n in vocab["instance"]}
-            descriptions = {n: taxonomy.instance(n).description for n in vocab["instance"]}
-            descriptions.update({f"type:{n}": t.description for n, t in taxonomy.gripper_types.items()})
-            if dataset_info is not None:
-                for level in LEVELS:
-                    for name in dataset_info["vocabulary"][level]:
-                        if name not in vocab[level]:
-                            vocab[level].append(name)
-                for name in dataset_info["vocabulary"]["instance"]:
-                    if name not in types:
-                        t = dataset_info["instance_types"].get(name)
-                        if t is None:
-                            raise GripperVocabularyError(
-                                f"dataset gripper instance {name!r} is not in the taxonomy and the dataset's "
-                                "meta/miga.json gives no type for it; add it to a taxonomy file "
-                                "(MIGA_TAXONOMY_PATH) or to miga.json's 'instance_types'"
-                            )
-                        types[name] = t
-                        if t not in vocab["type"]:
-                            vocab["type"].append(t)
-                    if name not in descriptors and name in dataset_info["descriptors"]:
-                        descriptors[name] = list(dataset_info["descriptors"][name])
-                for name, text in dataset_info["descriptions"].items():
-                    descriptions.setdefault(name, text)
-            self.gripper_vocabulary = vocab
-            self.gripper_instance_types = types
-            self.gripper_descriptors = descriptors
-            self.gripper_descriptions = descriptions
-        self._apply_adapt_instances(dataset_info)
-        self._check_vocabulary()
-        if self.dataset_gripper_vocabulary is not None:
-            check_known(self.dataset_gripper_vocabulary, self.gripper_vocabulary, "the dataset")
-        if self.fixed_gripper is not None:
-            check_known(
-                {k: [v] for k, v in self.fixed_gripper.items()}, self.gripper_vocabulary, "fixed_gripper"
-            )
+        resolve_vocabulary(self, dataset_meta)
 
     def new_adapt_instances(self) -> list[tuple[str, str | None]]:
         """``adapt_instances`` entries as (name, explicit type or None)."""
-        out = []
-        for entry in self.adapt_instances:
-            name, _, type_name = entry.partition(":")
-            out.append((name.strip(), type_name.strip() or None))
-        return out
-
-    def _apply_adapt_instances(self, dataset_info: dict | None) -> None:
-        vocab = self.gripper_vocabulary
-        self.gripper_instance_types = self.gripper_instance_types or {}
-        self.gripper_descriptors = self.gripper_descriptors or {}
-        self.gripper_descriptions = self.gripper_descriptions or {}
-        taxonomy = default_taxonomy()
-        for name, type_name in self.new_adapt_instances():
-            if name in vocab["instance"]:
-                continue
-            if type_name is None and dataset_info is not None:
-                type_name = dataset_info["instance_types"].get(name)
-            if type_name is None and name in taxonomy.gripper_instances:
-                type_name = taxonomy.type_of(name)
-            if type_name is None:
-                raise GripperVocabularyError(
-                    f"adapt_instances: the type of new gripper instance {name!r} is unknown; write it as "
-                    f"'{name}:<type>' with one of the known types: {', '.join(vocab['type'])}"
-                )
-            if type_name not in vocab["type"]:
-                raise GripperVocabularyError(
-                    f"adapt_instances: {name!r} has type {type_name!r}, which the checkpoint does not know; "
-                    f"adaptation supports known types only: {', '.join(vocab['type'])}"
-                )
-            vocab["instance"].append(name)
-            self.gripper_instance_types[name] = type_name
-            descriptor = None
-            if dataset_info is not None:
-                descriptor = dataset_info["descriptors"].get(name)
-            if dataset_info is not None and name in dataset_info["descriptions"]:
-                self.gripper_descriptions.setdefault(name, dataset_info["descriptions"][name])
-            if name in taxonomy.gripper_instances:
-                self.gripper_descriptions.setdefault(name, taxonomy.instance(name).description)
-            if descriptor is None and name in taxonomy.gripper_instances:
-                descriptor = list(taxonomy.instance(name).descriptor())
-            if descriptor is not None:
-                self.gripper_descriptors[name] = list(descriptor)
-
-    def _check_vocabulary(self) -> None:
-        vocab = self.gripper_vocabulary
-        if set(vocab) != set(LEVELS):
-            raise GripperVocabularyError(
-                f"gripper_vocabulary needs the levels {list(LEVELS)}, got {sorted(vocab)}"
-            )
-        for name in vocab["instance"]:
-            t = (self.gripper_instance_types or {}).get(name)
-            if t not in vocab["type"]:
-                raise GripperVocabularyError(
-                    f"gripper instance {name!r} has type {t!r}, not one of {', '.join(vocab['type'])}"
-                )
-        if self.gripper_tokenizer in ("mlp", "vqvae"):
-            missing = [n for n in vocab["instance"] if n not in (self.gripper_descriptors or {})]
-            if missing:
-                raise GripperVocabularyError(
-                    f"gripper_tokenizer={self.gripper_tokenizer!r} needs a numeric descriptor "
-                    f"({', '.join(DESCRIPTOR_FIELDS)}) for every instance; missing: {missing}"
-                )
+        return adapt_instance_specs(self.adapt_instances)
 
     def instance_type_indices(self) -> list[int]:
         types = self.gripper_vocabulary["type"]
@@ -582,72 +476,3 @@ class GVLAConfig(PreTrainedConfig):
         kwargs["tokenizer_max_length"] = self.resolved_tokenizer_max_length
         kwargs["compile_model"] = False  # GVLA compiles (if asked) around its own forward
         return BackboneConfig(**kwargs)
-
-
-def read_dataset_gripper_info(dataset_meta: Any) -> dict | None:
-    """The gripper vocabulary a dataset's indices refer to, from ``<root>/meta/miga.json``.
-
-    Returns None for a dataset without that file (its indices then follow the package taxonomy).
-    """
-    root = getattr(dataset_meta, "root", None)
-    if root is None:
-        return None
-    path = Path(root) / "meta" / "miga.json"
-    if not path.is_file():
-        return None
-    try:
-        raw = json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise GripperVocabularyError(f"{path}: not valid JSON ({err})") from None
-    vocab = raw.get("vocabulary")
-    if not isinstance(vocab, dict) or any(not isinstance(vocab.get(level), list) for level in LEVELS):
-        raise GripperVocabularyError(
-            f"{path}: needs a 'vocabulary' object with the lists {list(LEVELS)} (names in index order)"
-        )
-    info = {
-        "vocabulary": {level: [str(n) for n in vocab[level]] for level in LEVELS},
-        "instance_types": {},
-        "descriptors": {},
-        "descriptions": {},
-    }
-    # Optional extras: the MiGA writer's self-describing entries ("gripper_instances": name ->
-    # {"type", "description", "descriptor", ...}), or plain name -> type / descriptor maps.
-    if isinstance(raw.get("instance_types"), dict):
-        info["instance_types"].update({str(k): str(v) for k, v in raw["instance_types"].items()})
-    for name, entry in (raw.get("gripper_types") or {}).items():
-        if isinstance(entry, dict) and entry.get("description"):
-            info["descriptions"][f"type:{name}"] = str(entry["description"])
-    for name, entry in (raw.get("gripper_instances") or {}).items():
-        if isinstance(entry, dict) and entry.get("description"):
-            info["descriptions"][str(name)] = str(entry["description"])
-    descriptors = raw.get("gripper_instances") or raw.get("descriptors") or raw.get("gripper_descriptors")
-    if isinstance(descriptors, dict):
-        for name, value in descriptors.items():
-            if isinstance(value, dict):
-                if "type" in value:
-                    info["instance_types"].setdefault(str(name), str(value["type"]))
-                vec = value.get("descriptor") or value.get("vector")
-                if vec is None and all(f in value for f in DESCRIPTOR_FIELDS):
-                    vec = [value[f] for f in DESCRIPTOR_FIELDS]
-                if vec is not None:
-                    info["descriptors"][str(name)] = [float(v) for v in vec]
-            elif isinstance(value, list):
-                info["descriptors"][str(name)] = [float(v) for v in value]
-    return info
-
-
-def check_known(source: dict[str, list[str]], target: dict[str, list[str]], what: str) -> None:
-    """Every name of ``source`` must be in ``target``; else a clear error listing the known names."""
-    for level in LEVELS:
-        unknown = [n for n in source.get(level, []) if n not in target[level]]
-        if unknown:
-            hint = (
-                " To adapt a trained checkpoint to a new gripper instance of a known type, start a run "
-                "with --policy.type=gvla --policy.init_from=<checkpoint> --policy.adapt_instances=[name]."
-                if level == "instance"
-                else ""
-            )
-            raise GripperVocabularyError(
-                f"{what} uses {level} name(s) {unknown} that the checkpoint does not know; known "
-                f"{level}s: {', '.join(target[level])}.{hint}"
-            )

@@ -7,8 +7,9 @@ so lerobot-eval reports success per cell and overall.
 The gripper identity travels as observation keys: a wrapper flattens the env's ``gripper`` dict
 into ``gripper.platform`` / ``gripper.type`` / ``gripper.instance`` arrays of shape (1,), which
 LeRobot's ``preprocess_observation`` passes through as ``observation.gripper.*``; the env
-preprocessor here turns them back into int64. The indices are in the package taxonomy's order
-(the env's own vocabulary), which the GVLA processor maps by name into the checkpoint's.
+preprocessor here turns them back into int64 and declares the vocabulary they index into (the
+envs' ``env.unwrapped.gripper_vocabulary``) in the transition's ``info``, where the GVLA
+processor reads it to map the ids by name into the checkpoint's. Nothing assumes an order.
 """
 
 from __future__ import annotations
@@ -21,14 +22,17 @@ import numpy as np
 import torch
 from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.envs.configs import EnvConfig
-from lerobot.processor import ObservationProcessorStep, PolicyProcessorPipeline, ProcessorStepRegistry
+from lerobot.lerobot_types import EnvTransition, TransitionKey
+from lerobot.processor import PolicyProcessorPipeline, ProcessorStep, ProcessorStepRegistry
 from lerobot.utils.constants import ACTION, OBS_IMAGES, OBS_STATE
 
-from miga_taxonomy import TaxonomyError, default_taxonomy
+from miga_taxonomy import ENV_GRIPPER_KEY, GRIPPER_KEYS, GRIPPER_LEVELS, TaxonomyError, default_taxonomy
+
+from .vocabulary import DECLARED_VOCABULARY_KEY, GripperVocabularyError, check_vocabulary_layout
 
 CATEGORY_SELECTORS = ("flat", "stacked", "constrained", "semantic")
-GRIPPER_KEYS = ("platform", "type", "instance")
-OBS_GRIPPER = "observation.gripper"
+#: the flat observation keys of the wrapped env ("gripper.<level>"), before LeRobot's "observation." prefix
+FLAT_GRIPPER_KEYS = {level: GRIPPER_KEYS[level].removeprefix("observation.") for level in GRIPPER_LEVELS}
 
 
 class FlattenGripperObservation(gym.ObservationWrapper):
@@ -37,31 +41,56 @@ class FlattenGripperObservation(gym.ObservationWrapper):
     def __init__(self, env: gym.Env) -> None:
         super().__init__(env)
         spaces = dict(env.observation_space.spaces)
-        gripper_space = spaces.pop("gripper")
-        for key in GRIPPER_KEYS:
-            high = int(np.max(gripper_space[key].high)) if hasattr(gripper_space[key], "high") else 1 << 20
-            spaces[f"gripper.{key}"] = gym.spaces.Box(0, high, shape=(1,), dtype=np.int64)
+        gripper_space = spaces.pop(ENV_GRIPPER_KEY)
+        for level in GRIPPER_LEVELS:
+            sub = gripper_space[level]
+            high = int(np.max(sub.high)) if hasattr(sub, "high") else 1 << 20
+            spaces[FLAT_GRIPPER_KEYS[level]] = gym.spaces.Box(0, high, shape=(1,), dtype=np.int64)
         self.observation_space = gym.spaces.Dict(spaces)
 
     def observation(self, observation: dict) -> dict:
-        out = {k: v for k, v in observation.items() if k != "gripper"}
-        for key in GRIPPER_KEYS:
-            out[f"gripper.{key}"] = np.asarray(observation["gripper"][key], dtype=np.int64).reshape(1)
+        out = {k: v for k, v in observation.items() if k != ENV_GRIPPER_KEY}
+        for level in GRIPPER_LEVELS:
+            value = observation[ENV_GRIPPER_KEY][level]
+            out[FLAT_GRIPPER_KEYS[level]] = np.asarray(value, dtype=np.int64).reshape(1)
         return out
 
 
 @ProcessorStepRegistry.register(name="miga_env_gripper_ids")
 @dataclass
-class MigaGripperIdsStep(ObservationProcessorStep):
-    """Cast the ``observation.gripper.*`` tensors that lerobot-eval made float back to int64 (B, 1)."""
+class MigaGripperIdsStep(ProcessorStep):
+    """Cast the ``observation.gripper.*`` tensors that lerobot-eval made float back to int64 (B, 1)
+    and declare the vocabulary they index into (``info["gripper_vocabulary"]``).
 
-    def observation(self, observation: dict) -> dict:
-        observation = dict(observation)
-        for key in GRIPPER_KEYS:
-            name = f"{OBS_GRIPPER}.{key}"
-            if name in observation:
-                observation[name] = torch.as_tensor(observation[name]).round().long().reshape(-1, 1)
-        return observation
+    Attributes:
+        vocabulary: level -> names, the envs' ``env.unwrapped.gripper_vocabulary``. None declares
+            nothing (the policy's processor then refuses the ids unless told their vocabulary).
+    """
+
+    vocabulary: dict[str, list[str]] | None = None
+
+    def __post_init__(self) -> None:
+        if self.vocabulary is not None:
+            self.vocabulary = check_vocabulary_layout(self.vocabulary, "miga_env_gripper_ids vocabulary")
+
+    def __call__(self, transition: EnvTransition) -> EnvTransition:
+        transition = transition.copy()
+        observation = dict(transition.get(TransitionKey.OBSERVATION) or {})
+        found = False
+        for level in GRIPPER_LEVELS:
+            key = GRIPPER_KEYS[level]
+            if key in observation:
+                found = True
+                observation[key] = torch.as_tensor(observation[key]).round().long().reshape(-1, 1)
+        transition[TransitionKey.OBSERVATION] = observation
+        if found and self.vocabulary is not None:
+            info = dict(transition.get(TransitionKey.INFO) or {})
+            info[DECLARED_VOCABULARY_KEY] = self.vocabulary
+            transition[TransitionKey.INFO] = info
+        return transition
+
+    def get_config(self) -> dict[str, Any]:
+        return {"vocabulary": self.vocabulary}
 
     def transform_features(self, features):
         return features
@@ -174,6 +203,34 @@ class MigaEnvConfig(EnvConfig):
             )
         return cells
 
+    def gripper_vocabulary(self) -> dict[str, list[str]]:
+        """The vocabulary the envs' ``gripper`` observations index into (``env.unwrapped.gripper_vocabulary``).
+
+        The one the envs made by :meth:`create_envs` declared; before that, the one a state-only env
+        of the first cell declares.
+        """
+        vocab = getattr(self, "_declared_vocabulary", None)
+        if vocab is None:
+            task, platform, gripper = self.cells()[0]
+            kwargs = {**self.gym_kwargs, "obs_type": "state", "platform": platform, "gripper": gripper}
+            env = _make_env(task["id"], kwargs, self.episode_length)()
+            try:
+                vocab = self._record_vocabulary(env.unwrapped.gripper_vocabulary, task["name"])
+            finally:
+                env.close()
+        return vocab
+
+    def _record_vocabulary(self, vocab: Any, where: str) -> dict[str, list[str]]:
+        vocab = check_vocabulary_layout(vocab, f"{where}: env.unwrapped.gripper_vocabulary")
+        known = getattr(self, "_declared_vocabulary", None)
+        if known is not None and known != vocab:
+            raise GripperVocabularyError(
+                f"{where}: its envs declare the gripper vocabulary {vocab}, unlike the other cells' {known}; one "
+                "evaluation needs one vocabulary (check MIGA_TAXONOMY_PATH is the same for every env)"
+            )
+        self._declared_vocabulary = vocab
+        return vocab
+
     def create_envs(
         self, n_envs: int, use_async_envs: bool = False
     ) -> dict[str, dict[int, gym.vector.VectorEnv]]:
@@ -187,8 +244,11 @@ class MigaEnvConfig(EnvConfig):
             vec = env_cls(
                 [factory for _ in range(n_envs)], autoreset_mode=gym.vector.AutoresetMode.SAME_STEP, **extra
             )
+            for vocab in vec.get_attr("gripper_vocabulary"):
+                self._record_vocabulary(vocab, group)
             out[group] = {0: vec}
         return out
 
     def get_env_processors(self):
-        return PolicyProcessorPipeline(steps=[MigaGripperIdsStep()]), PolicyProcessorPipeline(steps=[])
+        pre = PolicyProcessorPipeline(steps=[MigaGripperIdsStep(vocabulary=self.gripper_vocabulary())])
+        return pre, PolicyProcessorPipeline(steps=[])

@@ -38,7 +38,14 @@ class GripperEncoding:
 
 
 class SoftPrompts(nn.Module):
-    """P(r), P(g), P(u) tables (paper eq. 1-2)."""
+    """P(r), P(g), P(u) tables (paper eq. 1-2) and the router keys derived from them.
+
+    A level switched off (the ``without P(r)`` / ``P(g)`` / ``P(u)`` ablations) has no table at all:
+    its tokens are not prepended and it is removed from the router keys. The platform key is
+    mean(P(r)) (zeros without P(r)); the gripper key is mean([P(g); P(u)]) over the levels that are
+    on (zeros when both are off). A zero key makes the router's choice inside the sample's pool a
+    learned constant of that pool: the pool itself is still picked by the sample's id.
+    """
 
     def __init__(
         self,
@@ -56,23 +63,37 @@ class SoftPrompts(nn.Module):
         use_instance: bool = True,
     ):
         super().__init__()
-        self.platform_prompts = nn.Parameter(torch.randn(num_platforms, platform_len, dim) * init_std)
-        self.type_prompts = nn.Parameter(torch.randn(num_types, type_len, dim) * init_std)
-        self.instance_prompts = nn.Parameter(torch.randn(num_instances, instance_len, dim) * init_std)
+        self.dim = dim
         self.use = {"platform": use_platform, "type": use_type, "instance": use_instance}
+        sizes = {
+            "platform": (num_platforms, platform_len),
+            "type": (num_types, type_len),
+            "instance": (num_instances, instance_len),
+        }
+        for level, (rows, length) in sizes.items():
+            table = nn.Parameter(torch.randn(rows, length, dim) * init_std) if self.use[level] else None
+            self.register_parameter(f"{level}_prompts", table)
+        self.register_buffer("_anchor", torch.zeros(()), persistent=False)  # device / dtype
+
+    def level_prompts(self, ids: GripperIds) -> dict[str, Tensor]:
+        """Each switched-on level's prompt tokens for the batch: level -> (B, p_level, d)."""
+        out = {}
+        for level in ("platform", "type", "instance"):
+            table = getattr(self, f"{level}_prompts")
+            if table is not None:
+                out[level] = table[getattr(ids, level)]
+        return out
 
     def forward(self, ids: GripperIds) -> GripperEncoding:
-        p_r = self.platform_prompts[ids.platform]
-        p_g = self.type_prompts[ids.type]
-        p_u = self.instance_prompts[ids.instance]
-        parts = [
-            t
-            for t, on in ((p_r, self.use["platform"]), (p_g, self.use["type"]), (p_u, self.use["instance"]))
-            if on
-        ]
-        tokens = torch.cat(parts, dim=1) if parts else None
-        gripper_key = torch.cat([p_g, p_u], dim=1).mean(dim=1)
-        return GripperEncoding(tokens=tokens, platform_key=p_r.mean(dim=1), gripper_key=gripper_key)
+        parts = self.level_prompts(ids)
+        tokens = torch.cat(list(parts.values()), dim=1) if parts else None
+        bsize = ids.instance.shape[0]
+        dtype = next((t.dtype for t in parts.values()), self._anchor.dtype)
+        zeros = torch.zeros(bsize, self.dim, device=self._anchor.device, dtype=dtype)
+        platform_key = parts["platform"].mean(dim=1) if "platform" in parts else zeros
+        gripper_parts = [parts[lv] for lv in ("type", "instance") if lv in parts]
+        gripper_key = torch.cat(gripper_parts, dim=1).mean(dim=1) if gripper_parts else zeros
+        return GripperEncoding(tokens=tokens, platform_key=platform_key, gripper_key=gripper_key)
 
 
 def _mlp(in_dim: int, hidden: int, out_dim: int) -> nn.Sequential:

@@ -24,6 +24,7 @@ class Routing:
     indices: Tensor  # (B, k) selected adapters inside the pool
     weights: Tensor  # (B, k) softmax over the selected logits
     gates: Tensor  # (B, A) dense gates (zeros outside the top-k)
+    probs: Tensor | None = None  # (B, A) softmax over the whole pool (load-balance gradient)
 
 
 class Router(nn.Module):
@@ -44,7 +45,7 @@ class Router(nn.Module):
         top, idx = logits.topk(self.top_k, dim=-1)
         weights = top.softmax(dim=-1)
         gates = torch.zeros_like(logits).scatter(-1, idx, weights)
-        return Routing(pool=pool, indices=idx, weights=weights, gates=gates)
+        return Routing(pool=pool, indices=idx, weights=weights, gates=gates, probs=logits.softmax(dim=-1))
 
 
 class AdapterPools(nn.Module):
@@ -161,29 +162,52 @@ class FusedDelta:
         return y if y.dtype == dtype else y.to(dtype)
 
 
-def pool_usage(routing: Routing, num_pools: int) -> Tensor:
-    """Mean gate of every adapter, for each pool that has samples in the batch: (P_present, A)."""
-    sums = torch.zeros(
-        num_pools, routing.gates.shape[1], dtype=routing.gates.dtype, device=routing.gates.device
-    )
-    sums = sums.index_add(0, routing.pool, routing.gates)
+def activation_frequency(routing: Routing, num_pools: int) -> tuple[Tensor, Tensor]:
+    """alpha of the paper's eq. 10 for every pool that has samples in the batch.
+
+    Returns (pool ids present, (P_present, A) frequencies): ``alpha[p, i]`` is the fraction of pool
+    ``p``'s samples whose top-k includes adapter ``i`` (each row sums to k). The hard count has no
+    gradient, so its gradient is taken straight through from k times the mean dense router
+    probabilities of the pool (same expectation scale): the value is exactly the frequency.
+    """
+    bsize, size = routing.gates.shape
+    device = routing.gates.device
+    hits = torch.zeros(bsize, size, device=device).scatter(-1, routing.indices, 1.0)
     counts = torch.bincount(routing.pool, minlength=num_pools)
-    present = counts > 0
-    return sums[present] / counts[present, None].to(sums.dtype)
+    present = torch.nonzero(counts > 0).flatten()
+    denom = counts[present, None].float()
+    freq = torch.zeros(num_pools, size, device=device).index_add(0, routing.pool, hits)[present] / denom
+    soft_src = routing.probs if routing.probs is not None else routing.gates
+    top_k = routing.indices.shape[1]
+    soft = torch.zeros(num_pools, size, device=device, dtype=soft_src.dtype)
+    soft = soft.index_add(0, routing.pool, soft_src)[present] / denom.to(soft_src.dtype) * top_k
+    return present, freq + (soft - soft.detach()).float()
+
+
+def load_balance_floor(pool_size: int, top_k: int) -> float:
+    """The lowest value Var(alpha) can take in a pool whose samples all have the same router input.
+
+    A router's input is a function of the gripper alone, so every sample of such a pool (every
+    platform pool, a type pool serving a single gripper instance) selects the same k adapters: alpha
+    is k ones and A - k zeros, whose (population) variance is k (A - k) / A^2.
+    """
+    return top_k * (pool_size - top_k) / pool_size**2
 
 
 def load_balance_loss(routes: list[dict], num_pools: dict[str, int]) -> Tensor:
-    """Paper's L_LB: per router, the mean over pools of Var(usage); summed over routers.
+    """The paper's L_LB (eq. 10), averaged over the MoA layers.
 
-    Zero exactly when every adapter of every used pool carries the same mean gate; positive
-    otherwise. Averaged over the MoA layers.
+    Per router: sum over the pools of Var(alpha_pool) divided by the number of pools of that
+    router (|R| platforms, |G| gripper types); a pool without samples in the batch contributes 0.
+    The two routers' terms are added. See :func:`activation_frequency` for alpha and
+    :func:`load_balance_floor` for the value a pool served by one gripper cannot go below.
     """
     total = None
     for layer_routes in routes:
         for name, routing in layer_routes.items():
-            usage = pool_usage(routing, num_pools[name])
-            var = usage.var(dim=1, unbiased=False).mean()
-            total = var if total is None else total + var
+            _, alpha = activation_frequency(routing, num_pools[name])
+            term = alpha.var(dim=1, unbiased=False).sum() / num_pools[name]
+            total = term if total is None else total + term
     if total is None:
         return torch.zeros(())
     return total / max(len(routes), 1)

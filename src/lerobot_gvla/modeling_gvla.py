@@ -26,6 +26,8 @@ from lerobot.policies.rtc.modeling_rtc import RTCProcessor
 from lerobot.utils.constants import ACTION, OBS_LANGUAGE_ATTENTION_MASK, OBS_LANGUAGE_TOKENS, OBS_STATE
 from torch import Tensor, nn
 
+from miga_taxonomy import GRIPPER_KEYS, GRIPPER_LEVELS
+
 from .backbones import (
     GripperContext,
     TinySpec,
@@ -34,13 +36,7 @@ from .backbones import (
     load_backbone_weights,
     resolve_checkpoint_file,
 )
-from .configuration_gvla import (
-    GRIPPER_KEYS,
-    LEVELS,
-    GripperVocabularyError,
-    GVLAConfig,
-    read_dataset_gripper_info,
-)
+from .configuration_gvla import GVLAConfig
 from .gripper_tokenizer import (
     GripperEncoding,
     GripperIds,
@@ -49,6 +45,13 @@ from .gripper_tokenizer import (
     build_gripper_conditioner,
 )
 from .moa import DualMoA, load_balance_loss
+from .vocabulary import (
+    GripperVocabularyError,
+    adaptation_sources,
+    check_checkpoint_fits,
+    check_ids_in_range,
+    fixed_gripper_ids,
+)
 
 logger = logging.getLogger(__name__)
 T = TypeVar("T", bound="GVLAPolicy")
@@ -127,6 +130,7 @@ class GVLAPolicy(PreTrainedPolicy):
             self.model.forward = torch.compile(self.model.forward, mode=config.compile_mode)
         if load_pretrained_weights:
             self._load_initial_weights()
+            self._init_adapted_instances()
         self._apply_train_mode()
         self._inference_cache: dict = {}
         self.reset()
@@ -153,31 +157,51 @@ class GVLAPolicy(PreTrainedPolicy):
             load_backbone_weights(self, cfg.pretrained_backbone, cfg.backbone)
 
     def _load_gvla_checkpoint(self, source: str) -> None:
-        """Weights of a GVLA checkpoint, with new gripper instances initialised from their type."""
+        """Weights of a GVLA checkpoint; rows of instances it does not know keep their fresh values."""
         from safetensors.torch import load_file
 
         state = load_file(str(resolve_checkpoint_file(source)))
-        own = self.state_dict()
         key = "gripper_conditioner.instance_prompts"
+        self._known_instances = None
         if isinstance(self.gripper_conditioner, SoftPrompts) and key in state:
             old = state.pop(key)
-            n_old = old.shape[0]
-            vocab = self.config.gripper_vocabulary["instance"]
-            types = self.config.instance_type_indices()
-            table = own[key].clone()
-            table[:n_old] = old
-            for i in range(n_old, len(vocab)):
-                same = [j for j in range(n_old) if types[j] == types[i]]
-                table[i] = old[same].mean(dim=0) if same else old.mean(dim=0)
+            self._known_instances = old.shape[0]
+            table = self.state_dict()[key].clone()
+            table[: old.shape[0]] = old
             state[key] = table
-            if len(vocab) > n_old:
-                logger.info("GVLA: new gripper instance(s) %s start from their type's tokens", vocab[n_old:])
         result = self.load_state_dict(state, strict=False)
         if result.missing_keys or result.unexpected_keys:
             raise ValueError(
                 f"init_from={source!r} does not match this architecture: missing {result.missing_keys[:5]}, "
                 f"unexpected {result.unexpected_keys[:5]}"
             )
+
+    @torch.no_grad()
+    def _init_adapted_instances(self) -> None:
+        """``adapt_instances``: each one's P(u) row starts as the mean of its type's other instances.
+
+        Applies whether the instance is new or already in the vocabulary (e.g. a held-out gripper of
+        the taxonomy that the checkpoint never trained on); the source rows are the checkpoint's.
+        """
+        if not self.config.adapt_instances or not isinstance(self.gripper_conditioner, SoftPrompts):
+            return
+        table = self.gripper_conditioner.instance_prompts
+        if table is None:  # the without-P(u) ablation has no instance prompts to initialise
+            return
+        known = getattr(self, "_known_instances", None)
+        sources = adaptation_sources(self.config, known)
+        names = self.config.gripper_vocabulary["instance"]
+        original = table.detach().clone()
+        for row, rows in sources.items():
+            table[row] = original[rows].mean(dim=0)
+            logger.info(
+                "GVLA: adapted gripper instance %r starts from its type's instances %s",
+                names[row],
+                [names[j] for j in rows],
+            )
+        new = [names[row] for row in sorted(sources) if known is not None and row >= known]
+        if new:
+            logger.info("GVLA: new gripper instance(s) %s start from their type's tokens", new)
 
     @classmethod
     def from_pretrained(
@@ -192,7 +216,7 @@ class GVLAPolicy(PreTrainedPolicy):
         if config is None:
             config = PreTrainedConfig.from_pretrained(pretrained_name_or_path, **kwargs)
         dataset_meta = kwargs.get("dataset_meta")
-        _check_checkpoint_fits(config, dataset_meta)
+        check_checkpoint_fits(config, dataset_meta)
         stats = kwargs.get("dataset_stats")
         if stats is not None:
             from .processor_gvla import sanitize_stats
@@ -246,15 +270,13 @@ class GVLAPolicy(PreTrainedPolicy):
         if not self.config.uses_gripper_identity:
             return None
         vocab = self.config.gripper_vocabulary
-        missing = [GRIPPER_KEYS[lv] for lv in LEVELS if GRIPPER_KEYS[lv] not in batch]
-        if len(missing) == len(LEVELS) and self.config.fixed_gripper is not None:
+        device = self.model.action_in_proj.weight.device
+        missing = [GRIPPER_KEYS[lv] for lv in GRIPPER_LEVELS if GRIPPER_KEYS[lv] not in batch]
+        if len(missing) == len(GRIPPER_LEVELS) and self.config.fixed_gripper is not None:
             # no gripper in the batch (a real robot): the fixed gripper of the config
             bsize = batch[OBS_STATE].shape[0]
-            device = self.model.action_in_proj.weight.device
-            fixed = self.config.fixed_gripper
-            return GripperIds(
-                **{lv: torch.full((bsize,), vocab[lv].index(fixed[lv]), device=device) for lv in LEVELS}
-            )
+            fixed = fixed_gripper_ids(self.config.fixed_gripper, vocab)
+            return GripperIds(**{lv: torch.full((bsize,), fixed[lv], device=device) for lv in GRIPPER_LEVELS})
         if missing:
             raise GripperVocabularyError(
                 f"GVLA needs the gripper identity in the batch, missing {missing}: run the batch through the "
@@ -263,16 +285,10 @@ class GVLAPolicy(PreTrainedPolicy):
                 "observations carry none"
             )
         out = {}
-        device = self.model.action_in_proj.weight.device
-        for level in LEVELS:
+        for level in GRIPPER_LEVELS:
             value = batch[GRIPPER_KEYS[level]]
             idx = value.long().reshape(value.shape[0], -1)[:, 0]
-            low, high = int(idx.min()), int(idx.max())
-            if low < 0 or high >= len(vocab[level]):
-                raise GripperVocabularyError(
-                    f"{GRIPPER_KEYS[level]} index {idx.tolist()} outside the checkpoint's {len(vocab[level])} "
-                    f"{level}s ({', '.join(vocab[level])})"
-                )
+            check_ids_in_range(GRIPPER_KEYS[level], idx, vocab[level], "checkpoint's")
             out[level] = idx if idx.device == device else idx.to(device)
         return GripperIds(**out)
 
@@ -412,33 +428,3 @@ class GVLAPolicy(PreTrainedPolicy):
 
     def supports_rtc(self) -> bool:
         return True
-
-
-def _check_checkpoint_fits(config: GVLAConfig, dataset_meta) -> None:
-    """Before building anything: a checkpoint reused as is must fit the dataset it meets."""
-    new = [
-        name for name, _ in config.new_adapt_instances() if name not in config.gripper_vocabulary["instance"]
-    ]
-    if new:
-        raise GripperVocabularyError(
-            f"adapt_instances {new} are not in this checkpoint; adding a gripper changes the network and its "
-            "processors, so start a new run: --policy.type=gvla --policy.init_from=<checkpoint> "
-            f"--policy.adapt_instances={new}"
-        )
-    if dataset_meta is None or config.gripper_vocabulary is None:
-        return
-    from miga_taxonomy import default_taxonomy
-
-    info = read_dataset_gripper_info(dataset_meta)
-    taxonomy_vocab = default_taxonomy().vocabulary()
-    theirs = info["vocabulary"] if info is not None else taxonomy_vocab
-    ours = config.dataset_gripper_vocabulary or taxonomy_vocab
-    if theirs != ours:
-        raise GripperVocabularyError(
-            "this dataset's gripper vocabulary (meta/miga.json) differs from the one the checkpoint's "
-            f"processor maps from ({theirs} vs {ours}); to fine-tune on it, start a new run with "
-            "--policy.type=gvla --policy.init_from=<checkpoint>, which rebuilds the processors"
-        )
-    from .configuration_gvla import check_known
-
-    check_known(theirs, config.gripper_vocabulary, "the dataset")

@@ -3,11 +3,11 @@
 The pipelines are pi0's / pi0.5's (LeRobot's own steps, in the same order) plus two GVLA steps:
 
 * ``gvla_gripper_processor`` carries the gripper identity: it maps the batch's
-  ``observation.gripper.{platform,type,instance}`` indices from the vocabulary they were written in
-  (the dataset's ``meta/miga.json``, else the package taxonomy) to the checkpoint's vocabulary *by
-  name*; it never normalizes them; when a batch has none (a real robot) it supplies the fixed
-  gripper of the config; for the ``language`` baseline it writes the gripper's description into the
-  task text.
+  ``observation.gripper.{platform,type,instance}`` indices from the vocabulary their source
+  declares (the training dataset's features, or the environment's ``gripper_vocabulary``) to the
+  checkpoint's vocabulary *by name*; it never normalizes them and never assumes an order; when a
+  batch has none (a real robot) it supplies the fixed gripper of the config; for the ``language``
+  baseline (only) it writes the gripper-specific description into the task text.
 * ``gvla_tokenizer_processor``: LeRobot's tokenizer step that also loads the tokenizer GVLA ships
   (``gvla-tiny``), offline.
 
@@ -43,15 +43,16 @@ from lerobot.processor import (
 )
 from lerobot.utils.constants import OBS_STATE
 
-from miga_taxonomy import default_taxonomy
+from miga_taxonomy import EPISODE_COLUMNS, GRIPPER_KEYS, GRIPPER_LEVELS
 
-from .configuration_gvla import (
-    GRIPPER_KEYS,
-    LEVELS,
-    TINY_TOKENIZER,
+from .configuration_gvla import TINY_TOKENIZER, GVLAConfig
+from .vocabulary import (
+    DECLARED_VOCABULARY_KEY,
     GripperVocabularyError,
-    GVLAConfig,
-    read_dataset_gripper_info,
+    check_ids_in_range,
+    check_vocabulary_layout,
+    dataset_label,
+    fixed_gripper_ids,
 )
 
 logger = logging.getLogger(__name__)
@@ -172,66 +173,72 @@ class GVLATokenizerProcessorStep(TokenizerProcessorStep):
 class GVLAGripperProcessorStep(ProcessorStep):
     """Carries the gripper identity into the policy, mapped by name to the checkpoint vocabulary.
 
-    Where the incoming indices come from decides the vocabulary they are read in:
+    The step never assumes which vocabulary a batch's ``observation.gripper.*`` indices are in; the
+    batch's source declares it:
 
-    * a dataset batch (it carries LeRobotDataset's ``episode_index`` / ``index``): the training
-      dataset's vocabulary, ``source_vocabulary`` (its ``meta/miga.json``; None: the taxonomy);
-    * a live batch (an environment such as ``miga``, a robot): ``live_vocabulary``, the package
-      taxonomy as it was when the processor was made (DESIGN.md section 8: envs emit taxonomy
-      indices); None: the taxonomy at load time.
+    * a batch that declares its own (``transition[INFO]["gripper_vocabulary"]``, what the ``miga``
+      env's processor adds from ``env.unwrapped.gripper_vocabulary``) is read in it;
+    * a dataset batch (it carries LeRobotDataset's ``episode_index`` / ``index``) is read in
+      ``source_vocabulary``, the training dataset's (the names of its features);
+    * any other (live) batch in ``live_vocabulary``, which a deployment sets explicitly.
+
+    A batch whose vocabulary is declared by none of these is refused with an error saying how to
+    declare it. The ids are never normalized. A batch without gripper keys (a real robot) gets
+    ``fixed_gripper``. For the ``language`` baseline (``language=True``) the gripper-specific
+    description is written in front of the task text: the one the dataset's episodes give for the
+    (task, instance) pair (``language_descriptions``), else the instance's description
+    (``language_fallback``, with a warning).
 
     Attributes:
         model_vocabulary: the checkpoint's names by level (what the output indices refer to).
-        source_vocabulary: vocabulary of dataset batches.
-        live_vocabulary: vocabulary of live (env / robot) batches.
+        source_vocabulary: vocabulary of dataset batches (None: dataset batches carry no ids).
+        live_vocabulary: vocabulary of live batches that declare none (None: they must declare it).
         fixed_gripper: {"platform", "type", "instance"} names used when a batch has no gripper;
             None leaves such a batch as it is (the policy then uses ``--policy.fixed_gripper``).
-        language_prompts: instance name -> text prepended to the task (``language`` baseline).
+        language: whether to put the gripper description into the task (``language`` baseline).
+        language_descriptions: instance -> task -> gripper description, from the dataset's episodes.
+        language_fallback: instance -> description for pairs the table does not have.
     """
 
     model_vocabulary: dict[str, list[str]] | None = None
     source_vocabulary: dict[str, list[str]] | None = None
     live_vocabulary: dict[str, list[str]] | None = None
     fixed_gripper: dict[str, str] | None = None
-    language_prompts: dict[str, str] | None = None
+    language: bool = False
+    language_descriptions: dict[str, dict[str, str]] | None = None
+    language_fallback: dict[str, str] | None = None
     task_key: str = "task"
 
     def __post_init__(self):
         if self.model_vocabulary is None:
             raise GripperVocabularyError("gvla_gripper_processor needs the checkpoint's model_vocabulary")
-        taxonomy = default_taxonomy().vocabulary()
-        self._sources = {
-            "dataset": self.source_vocabulary or taxonomy,
-            "live": self.live_vocabulary or taxonomy,
-        }
-        self._tables = {
-            origin: {level: self._table(vocab[level], self.model_vocabulary[level]) for level in LEVELS}
-            for origin, vocab in self._sources.items()
-        }
-        self._fixed = None
-        if self.fixed_gripper is not None:
-            fixed = {}
-            for level in LEVELS:
-                name = self.fixed_gripper.get(level)
-                if name not in self.model_vocabulary[level]:
-                    raise GripperVocabularyError(
-                        f"fixed_gripper {level} {name!r} is not in the checkpoint vocabulary; known "
-                        f"{level}s: {', '.join(self.model_vocabulary[level])}"
-                    )
-                fixed[level] = self.model_vocabulary[level].index(name)
-            self._fixed = fixed
+        self.model_vocabulary = check_vocabulary_layout(self.model_vocabulary, "model_vocabulary")
+        self._tables: dict[tuple, dict[str, torch.Tensor]] = {}
+        for what, vocab in (
+            ("source_vocabulary", self.source_vocabulary),
+            ("live_vocabulary", self.live_vocabulary),
+        ):
+            if vocab is not None:
+                check_vocabulary_layout(vocab, what)
+        self._fixed = (
+            fixed_gripper_ids(self.fixed_gripper, self.model_vocabulary)
+            if self.fixed_gripper is not None
+            else None
+        )
+        self._warned: set[tuple[str, str]] = set()
 
     def __call__(self, transition: EnvTransition) -> EnvTransition:
         transition = transition.copy()
         observation = dict(transition.get(TransitionKey.OBSERVATION) or {})
-        present = [GRIPPER_KEYS[level] in observation for level in LEVELS]
+        present = [GRIPPER_KEYS[level] in observation for level in GRIPPER_LEVELS]
         if all(present):
-            comp = transition.get(TransitionKey.COMPLEMENTARY_DATA) or {}
-            origin = "dataset" if ("episode_index" in comp or "index" in comp) else "live"
-            for level in LEVELS:
-                observation[GRIPPER_KEYS[level]] = self._map(origin, level, observation[GRIPPER_KEYS[level]])
+            origin, vocab = self._batch_vocabulary(transition)
+            tables = self._tables_for(vocab)
+            for level in GRIPPER_LEVELS:
+                key = GRIPPER_KEYS[level]
+                observation[key] = self._map(origin, vocab, tables, level, observation[key])
         elif any(present):
-            missing = [GRIPPER_KEYS[lv] for lv, p in zip(LEVELS, present, strict=True) if not p]
+            missing = [GRIPPER_KEYS[lv] for lv, p in zip(GRIPPER_LEVELS, present, strict=True) if not p]
             raise GripperVocabularyError(
                 f"the batch has only part of the gripper identity; missing {missing}"
             )
@@ -239,32 +246,64 @@ class GVLAGripperProcessorStep(ProcessorStep):
             return transition  # no gripper, no fixed one here: the policy's --policy.fixed_gripper decides
         else:
             bsize, device = _batch_size_and_device(observation)
-            for level in LEVELS:
+            for level in GRIPPER_LEVELS:
                 observation[GRIPPER_KEYS[level]] = torch.full(
                     (bsize,), self._fixed[level], dtype=torch.long, device=device
                 )
         transition[TransitionKey.OBSERVATION] = observation
-        if self.language_prompts:
+        if self.language:
             transition = self._add_language(transition, observation[GRIPPER_KEYS["instance"]])
         return transition
 
-    @staticmethod
-    def _table(source: list[str], target: list[str]) -> torch.Tensor:
-        return torch.tensor([target.index(n) if n in target else -1 for n in source], dtype=torch.long)
+    def _batch_vocabulary(self, transition: EnvTransition) -> tuple[str, dict[str, list[str]]]:
+        info = transition.get(TransitionKey.INFO)
+        declared = info.get(DECLARED_VOCABULARY_KEY) if isinstance(info, dict) else None
+        if declared is not None:
+            return "declared", check_vocabulary_layout(
+                declared, f"the batch's info[{DECLARED_VOCABULARY_KEY!r}]"
+            )
+        comp = transition.get(TransitionKey.COMPLEMENTARY_DATA) or {}
+        if "episode_index" in comp or "index" in comp:
+            if self.source_vocabulary is None:
+                raise GripperVocabularyError(
+                    "a dataset batch carries observation.gripper.* ids but this processor was built without "
+                    "a dataset vocabulary (the training dataset had none); rebuild the processors for this "
+                    "dataset (a new run with --policy.init_from=<checkpoint>)"
+                )
+            return "dataset", self.source_vocabulary
+        if self.live_vocabulary is None:
+            raise GripperVocabularyError(
+                "a live batch carries observation.gripper.* ids but declares no vocabulary; declare it in the "
+                f"transition's info[{DECLARED_VOCABULARY_KEY!r}] (the miga env's processors do this from "
+                "env.unwrapped.gripper_vocabulary), or set the step's live_vocabulary, e.g. "
+                "preprocessor_overrides={'gvla_gripper_processor': {'live_vocabulary': {'platform': [...], "
+                "'type': [...], 'instance': [...]}}}"
+            )
+        return "live", self.live_vocabulary
 
-    def _map(self, origin: str, level: str, value) -> torch.Tensor:
+    def _tables_for(self, vocab: dict[str, list[str]]) -> dict[str, torch.Tensor]:
+        key = tuple(tuple(vocab[level]) for level in GRIPPER_LEVELS)
+        if key not in self._tables:
+            self._tables[key] = {
+                level: torch.tensor(
+                    [
+                        self.model_vocabulary[level].index(n) if n in self.model_vocabulary[level] else -1
+                        for n in names
+                    ],
+                    dtype=torch.long,
+                )
+                for level, names in zip(GRIPPER_LEVELS, key, strict=True)
+            }
+        return self._tables[key]
+
+    def _map(self, origin: str, vocab: dict, tables: dict, level: str, value) -> torch.Tensor:
         idx = torch.as_tensor(value)
         if idx.is_floating_point() and not torch.equal(idx, idx.round()):
             raise GripperVocabularyError(f"{GRIPPER_KEYS[level]} must hold integer indices, got {idx}")
         idx = idx.long().reshape(idx.shape[0] if idx.ndim else 1, -1)[:, 0]
-        source = self._sources[origin][level]
-        if (idx < 0).any() or (idx >= len(source)).any():
-            raise GripperVocabularyError(
-                f"{GRIPPER_KEYS[level]} holds index {idx.tolist()} outside the {origin} vocabulary "
-                f"({len(source)} {level}s: {', '.join(source)})"
-            )
-        table = self._tables[origin][level].to(idx.device)
-        mapped = table[idx]
+        source = vocab[level]
+        check_ids_in_range(GRIPPER_KEYS[level], idx, source, origin)
+        mapped = tables[level].to(idx.device)[idx]
         if (mapped < 0).any():
             unknown = sorted({source[i] for i in idx[mapped < 0].tolist()})
             raise GripperVocabularyError(
@@ -273,6 +312,23 @@ class GVLAGripperProcessorStep(ProcessorStep):
             )
         return mapped
 
+    def description(self, task: str, instance: str) -> str:
+        """The gripper-specific text the ``language`` baseline puts in front of ``task``."""
+        table = (self.language_descriptions or {}).get(instance) or {}
+        if task in table:
+            return table[task]
+        text = (self.language_fallback or {}).get(instance) or instance.replace("_", " ")
+        if (task, instance) not in self._warned:
+            self._warned.add((task, instance))
+            logger.warning(
+                "GVLA language baseline: no gripper description recorded for (task %r, instance %r); using the "
+                "instance's description %r",
+                task,
+                instance,
+                text,
+            )
+        return text
+
     def _add_language(self, transition: EnvTransition, instance: torch.Tensor) -> EnvTransition:
         comp = dict(transition.get(TransitionKey.COMPLEMENTARY_DATA) or {})
         tasks = comp.get(self.task_key)
@@ -280,10 +336,12 @@ class GVLAGripperProcessorStep(ProcessorStep):
             return transition
         single = isinstance(tasks, str)
         tasks = [tasks] if single else list(tasks)
-        names = [self.model_vocabulary["instance"][i] for i in instance.tolist()]
+        names = [self.model_vocabulary["instance"][i] for i in instance.reshape(-1).tolist()]
         if len(names) == 1 and len(tasks) > 1:
             names = names * len(tasks)
-        new = [f"{self.language_prompts.get(n, n)}. {t}" for n, t in zip(names, tasks, strict=True)]
+        new = [
+            f"{self.description(t, n).strip().rstrip('.')}. {t}" for n, t in zip(names, tasks, strict=True)
+        ]
         comp[self.task_key] = new[0] if single else new
         transition[TransitionKey.COMPLEMENTARY_DATA] = comp
         return transition
@@ -294,7 +352,9 @@ class GVLAGripperProcessorStep(ProcessorStep):
             "source_vocabulary": self.source_vocabulary,
             "live_vocabulary": self.live_vocabulary,
             "fixed_gripper": self.fixed_gripper,
-            "language_prompts": self.language_prompts,
+            "language": self.language,
+            "language_descriptions": self.language_descriptions,
+            "language_fallback": self.language_fallback,
             "task_key": self.task_key,
         }
 
@@ -316,16 +376,41 @@ def _batch_size_and_device(observation: dict) -> tuple[int, torch.device]:
     return 1, torch.device("cpu")
 
 
-def language_prompts(config: GVLAConfig) -> dict[str, str]:
-    """Text for the ``language`` baseline: the instance's description and its type's."""
-    descriptions = config.gripper_descriptions or {}
-    out = {}
-    for name in config.gripper_vocabulary["instance"]:
-        gtype = config.gripper_instance_types[name]
-        text = descriptions.get(name) or name.replace("_", " ")
-        type_text = descriptions.get(f"type:{gtype}") or gtype.replace("_", " ")
-        out[name] = f"Gripper: {text} ({gtype.replace('_', ' ')}: {type_text})"
+def episode_gripper_descriptions(dataset_meta: Any) -> dict[str, dict[str, str]]:
+    """instance -> task -> gripper description, from a dataset's per-episode columns.
+
+    Reads LeRobot's episodes table: each episode's ``tasks``, its ``miga/instance`` and its
+    ``miga/gripper_description``. Empty (with a warning) when the dataset lacks those columns.
+    """
+    episodes = getattr(dataset_meta, "episodes", None)
+    inst_col, desc_col = EPISODE_COLUMNS["instance"], EPISODE_COLUMNS["gripper_description"]
+    columns = set(getattr(episodes, "column_names", None) or [])
+    needed = {"tasks", inst_col, desc_col}
+    if episodes is None or not needed <= columns:
+        logger.warning(
+            "GVLA language baseline: %s has no per-episode columns %s; the prompt falls back to each "
+            "instance's taxonomy description",
+            dataset_label(dataset_meta),
+            sorted(needed - columns),
+        )
+        return {}
+    data = episodes.select_columns(sorted(needed)).to_dict()
+    out: dict[str, dict[str, str]] = {}
+    for tasks, instance, text in zip(data["tasks"], data[inst_col], data[desc_col], strict=True):
+        if not instance or not text:
+            continue
+        for task in [tasks] if isinstance(tasks, str) else list(tasks or []):
+            out.setdefault(str(instance), {}).setdefault(str(task), str(text))
     return out
+
+
+def language_fallback(config: GVLAConfig) -> dict[str, str]:
+    """instance -> its description (the taxonomy's or the dataset's), for the ``language`` baseline."""
+    descriptions = config.gripper_descriptions or {}
+    return {
+        name: descriptions.get(name) or name.replace("_", " ")
+        for name in config.gripper_vocabulary["instance"]
+    }
 
 
 # --------------------------------------------------------------------------------------------------
@@ -342,15 +427,11 @@ def make_gvla_pre_post_processors(
     """pi0 / pi0.5's pipelines (LeRobot's steps, same order) plus the GVLA gripper step."""
     if config.input_features:
         config.validate_features()  # keeps observation.gripper.* out of the normalizer
-    if config.gripper_vocabulary is None or (
-        dataset_meta is not None and config.dataset_gripper_vocabulary is None
-    ):
+    if dataset_meta is None:  # lerobot-train builds the policy (with the dataset) before the processors
+        dataset_meta = getattr(config, "_runtime_dataset_meta", None)
+    if config.gripper_vocabulary is None or dataset_meta is not None:
         config.resolve_vocabulary(dataset_meta)
-    source = config.dataset_gripper_vocabulary
-    if dataset_meta is not None:
-        info = read_dataset_gripper_info(dataset_meta)
-        if info is not None:
-            source = info["vocabulary"]
+    language = config.gripper_tokenizer == "language"
     stats = sanitize_stats(dataset_stats, keys=_normalized_keys(config))
     relative_step = RelativeActionsProcessorStep(
         enabled=config.use_relative_actions,
@@ -360,10 +441,13 @@ def make_gvla_pre_post_processors(
     steps = make_default_policy_processor_steps(config, stats)
     gripper_step = GVLAGripperProcessorStep(
         model_vocabulary=config.gripper_vocabulary,
-        source_vocabulary=source,
-        live_vocabulary=default_taxonomy().vocabulary(),
+        source_vocabulary=config.dataset_gripper_vocabulary,
         fixed_gripper=config.fixed_gripper,
-        language_prompts=language_prompts(config) if config.gripper_tokenizer == "language" else None,
+        language=language,
+        language_descriptions=episode_gripper_descriptions(dataset_meta)
+        if language and dataset_meta
+        else None,
+        language_fallback=language_fallback(config) if language else None,
     )
     tokenizer = GVLATokenizerProcessorStep(
         tokenizer_name=config.resolved_tokenizer_name,
@@ -372,7 +456,7 @@ def make_gvla_pre_post_processors(
         padding="max_length",
     )
     # gripper_tokenizer=none reads no gripper: its pipeline is exactly pi0's / pi0.5's
-    gripper = [gripper_step] if config.uses_gripper_identity or config.gripper_tokenizer == "language" else []
+    gripper = [gripper_step] if config.uses_gripper_identity or language else []
     if config.backbone == "pi05":
         input_steps: list[ProcessorStep] = [
             steps.rename_observations,

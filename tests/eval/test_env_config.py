@@ -80,5 +80,47 @@ def test_observations_reach_the_policy_keys_with_int_gripper_ids():
             assert ids.flatten().tolist() == [index, index]
         raw2, *_ = vec.step(np.zeros((2, 7), dtype=np.float32))
         assert raw2["gripper.instance"].tolist() == [[expected["instance"]]] * 2
+        # the env processor declares the vocabulary those ids index into: the envs' own
+        declared = vec.envs[0].unwrapped.gripper_vocabulary
+        assert obs["info"]["gripper_vocabulary"] == declared == cfg.gripper_vocabulary()
+        for key, index in expected.items():
+            assert (
+                declared[key][index]
+                == {"platform": "ur10", "type": "three_finger", "instance": "robotiq_3f"}[key]
+            )
     finally:
         vec.close()
+
+
+def test_declared_vocabulary_reaches_the_gvla_step_and_maps_by_name():
+    """The env pipeline's output, fed to a gvla step, is read in the env's vocabulary, not assumed."""
+    from lerobot.processor.converters import batch_to_transition
+
+    from lerobot_gvla.env_config import MigaGripperIdsStep
+    from lerobot_gvla.processor_gvla import GVLAGripperProcessorStep
+    from lerobot_gvla.vocabulary import GripperVocabularyError
+
+    tax = default_taxonomy()
+    env_vocab = {k: list(reversed(v)) for k, v in tax.vocabulary().items()}  # an env with another order
+    ids = {
+        "observation.gripper.platform": torch.tensor([[float(env_vocab["platform"].index("ur5"))]]),
+        "observation.gripper.type": torch.tensor([[float(env_vocab["type"].index("suction"))]]),
+        "observation.gripper.instance": torch.tensor([[float(env_vocab["instance"].index("cobot_pump"))]]),
+        "task": ["lift the box"],
+    }
+    from lerobot.processor import PolicyProcessorPipeline, TransitionKey
+
+    env_pre = PolicyProcessorPipeline(steps=[MigaGripperIdsStep(vocabulary=env_vocab)])
+    out = env_pre(dict(ids))
+    step = GVLAGripperProcessorStep(model_vocabulary=tax.vocabulary())
+    mapped = step(batch_to_transition(out))
+    obs = mapped[TransitionKey.OBSERVATION]
+    names = {
+        lv: tax.vocabulary()[lv][int(obs[f"observation.gripper.{lv}"])]
+        for lv in ("platform", "type", "instance")
+    }
+    assert names == {"platform": "ur5", "type": "suction", "instance": "cobot_pump"}
+    # without the declaration the same ids are refused, not read in some order
+    bare = PolicyProcessorPipeline(steps=[MigaGripperIdsStep()])(dict(ids))
+    with pytest.raises(GripperVocabularyError, match="declares no vocabulary"):
+        step(batch_to_transition(bare))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
@@ -100,6 +99,16 @@ def model_batch(bsize: int = 3, seed: int = 0, grippers=None, lang_len: int = 24
     return batch
 
 
+def task_text(instance: str) -> str:
+    """The (gripper-agnostic) objective of the test datasets' episodes."""
+    return "pick up the red cube"
+
+
+def gripper_text(instance: str) -> str:
+    """The per-episode gripper description of the test datasets (``miga/gripper_description``)."""
+    return f"grip the cube with the {instance.replace('_', ' ')} from above"
+
+
 def make_dataset(
     root: Path,
     grippers=None,
@@ -110,13 +119,23 @@ def make_dataset(
     suction_dim_constant: bool = True,
     repo_id: str = "test/miga_tiny",
     instance_types: dict[str, str] | None = None,
+    vocabulary_in_features: bool = True,
+    episode_columns: bool = True,
 ):
-    """A small MiGA-like LeRobotDataset (DESIGN.md section 4) written to ``root``.
+    """A small MiGA-like LeRobotDataset written to ``root``.
+
+    The gripper ids index into ``vocabulary`` (default: the whole taxonomy's), stored in the
+    features' ``names`` (``vocabulary_in_features=False`` leaves them out, as a MiGA 1.x or a
+    hand-edited dataset would). Each episode's ``task`` is the objective only; the episodes table
+    gets ``miga/instance`` and ``miga/gripper_description`` columns (``episode_columns``). Names
+    outside the taxonomy are described (type, descriptor) in ``meta/miga.json``.
 
     The gripper command (action dim 6) is -1 on every frame (a suction cup never switched on in
     these demos): q01 == q99, the degenerate statistics of a binary suction command.
     """
     from lerobot.datasets import LeRobotDataset
+
+    from miga_taxonomy import EPISODE_COLUMNS, GRIPPER_KEYS, GRIPPER_LEVELS, vocabulary_feature
 
     tax = default_taxonomy()
     vocab = vocabulary or tax.vocabulary()
@@ -134,10 +153,13 @@ def make_dataset(
         },
         "observation.state": {"dtype": "float32", "shape": (STATE_DIM,), "names": None},
         "action": {"dtype": "float32", "shape": (ACTION_DIM,), "names": None},
-        "observation.gripper.platform": {"dtype": "int64", "shape": (1,), "names": None},
-        "observation.gripper.type": {"dtype": "int64", "shape": (1,), "names": None},
-        "observation.gripper.instance": {"dtype": "int64", "shape": (1,), "names": None},
     }
+    for level in GRIPPER_LEVELS:
+        feats[GRIPPER_KEYS[level]] = (
+            vocabulary_feature(vocab[level])
+            if vocabulary_in_features
+            else {"dtype": "int64", "shape": (1,), "names": None}
+        )
     ds = LeRobotDataset.create(repo_id, fps=10, features=feats, root=root, use_videos=False)
     rng = np.random.default_rng(0)
     for ep in range(episodes):
@@ -156,12 +178,57 @@ def make_dataset(
                     "observation.gripper.platform": np.array([vocab["platform"].index(platform)]),
                     "observation.gripper.type": np.array([vocab["type"].index(gtype)]),
                     "observation.gripper.instance": np.array([vocab["instance"].index(instance)]),
-                    "task": f"pick up the red cube with the {instance.replace('_', ' ')}",
+                    "task": task_text(instance),
                 }
             )
         ds.save_episode()
     ds.finalize()
+    if episode_columns:
+        _add_episode_columns(
+            Path(root),
+            {
+                EPISODE_COLUMNS["instance"]: [grippers[e % len(grippers)][1] for e in range(episodes)],
+                EPISODE_COLUMNS["gripper_description"]: [
+                    gripper_text(grippers[e % len(grippers)][1]) for e in range(episodes)
+                ],
+            },
+        )
     if write_miga_json:
-        meta = {"vocabulary": vocab, "instance_types": instance_types or {}}
-        (Path(root) / "meta" / "miga.json").write_text(json.dumps(meta))
-    return ds
+        _write_miga_json(Path(root), vocab, instance_types or {})
+    return LeRobotDataset(repo_id, root=root)
+
+
+def _add_episode_columns(root: Path, columns: dict[str, list[str]]) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    for path in sorted((root / "meta" / "episodes").rglob("*.parquet")):
+        table = pq.read_table(path)
+        order = table.column("episode_index").to_pylist()
+        for name, values in columns.items():
+            table = table.append_column(name, pa.array([values[e] for e in order], type=pa.string()))
+        pq.write_table(table.replace_schema_metadata(None), path)
+
+
+def _write_miga_json(root: Path, vocab: dict, instance_types: dict[str, str]) -> None:
+    from lerobot_gvla.miga.metadata import MigaInfo, write_miga_info
+
+    tax = default_taxonomy()
+    info = MigaInfo(vocabulary={k: list(v) for k, v in vocab.items()})
+    for name in vocab["instance"]:
+        if name in tax.gripper_instances:
+            inst = tax.instance(name)
+            entry = {
+                "type": inst.type,
+                "description": inst.description,
+                "descriptor": list(inst.descriptor()),
+            }
+        else:
+            entry = {"type": instance_types[name], "description": f"a new {instance_types[name]} gripper"}
+            entry["descriptor"] = list(tax.instance(tax.instances_of_type(entry["type"])[0]).descriptor())
+        info.gripper_instances[name] = entry
+    for name in vocab["type"]:
+        info.gripper_types[name] = {"description": name.replace("_", " ")}
+    for name in vocab["platform"]:
+        info.platforms[name] = {}
+    write_miga_info(root, info)

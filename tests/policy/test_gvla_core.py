@@ -131,21 +131,120 @@ def test_routers_pick_top_k_inside_the_sample_pool():
             assert torch.allclose(adapters(h, routing)[b], out[b])
 
 
-def test_load_balance_loss_zero_for_uniform_usage_positive_otherwise():
+def _routing(indices, pool, size=4, probs=None):
     from lerobot_gvla.moa import Routing
 
-    def routing(gates, pool):
-        gates = torch.tensor(gates, dtype=torch.float32)
-        idx = gates.topk(2).indices
-        return Routing(pool=torch.tensor(pool), indices=idx, weights=gates.gather(1, idx), gates=gates)
+    idx = torch.tensor(indices)
+    weights = torch.full(idx.shape, 1.0 / idx.shape[1])
+    gates = torch.zeros(idx.shape[0], size).scatter(-1, idx, weights)
+    return Routing(pool=torch.tensor(pool), indices=idx, weights=weights, gates=gates, probs=probs)
 
-    uniform = routing([[0.5, 0.5, 0.0, 0.0], [0.0, 0.0, 0.5, 0.5]], [0, 0])
-    assert load_balance_loss([{"gripper": uniform}], {"gripper": 2}).item() == 0.0
-    skewed = routing([[0.5, 0.5, 0.0, 0.0], [0.5, 0.5, 0.0, 0.0]], [0, 0])
-    assert load_balance_loss([{"gripper": skewed}], {"gripper": 2}).item() > 0.0
-    # per pool: balanced inside each pool is zero even if pools differ
-    two_pools = routing([[0.5, 0.5, 0.0, 0.0], [0.0, 0.0, 0.5, 0.5], [0.25, 0.25, 0.25, 0.25]], [0, 0, 1])
-    assert load_balance_loss([{"platform": two_pools}], {"platform": 2}).item() == 0.0
+
+def test_load_balance_loss_is_eq10_activation_frequency_variance():
+    from lerobot_gvla.moa import activation_frequency, load_balance_floor
+
+    # pool 0: samples pick {0,1} and {2,3}: every adapter active in half the samples -> Var 0
+    balanced = _routing([[0, 1], [2, 3]], [0, 0])
+    _, alpha = activation_frequency(balanced, num_pools=3)
+    assert alpha.tolist() == [[0.5, 0.5, 0.5, 0.5]]
+    assert load_balance_loss([{"gripper": balanced}], {"gripper": 3}).item() == 0.0
+    # both samples pick {0,1}: alpha = [1,1,0,0], Var = 0.25, summed over pools / |G| = 3 pools
+    skewed = _routing([[0, 1], [1, 0]], [0, 0])
+    assert load_balance_loss([{"gripper": skewed}], {"gripper": 3}).item() == pytest.approx(0.25 / 3)
+    # two pools in the batch, the second balanced: (0.25 + 0) / |G|; platform and gripper terms add up
+    two = _routing([[0, 1], [0, 1], [0, 2], [1, 3]], [0, 0, 2, 2])
+    _, alpha = activation_frequency(two, num_pools=3)
+    assert alpha.tolist() == [[1.0, 1.0, 0.0, 0.0], [0.5, 0.5, 0.5, 0.5]]
+    value = load_balance_loss([{"gripper": two, "platform": skewed}], {"gripper": 3, "platform": 2})
+    assert value.item() == pytest.approx(0.25 / 3 + 0.25 / 2)
+    # averaged over MoA layers
+    assert load_balance_loss([{"gripper": skewed}, {"gripper": balanced}], {"gripper": 3}).item() == (
+        pytest.approx(0.25 / 3 / 2)
+    )
+    # the single-gripper floor k (A - k) / A^2 is exactly the skewed pool's value
+    assert load_balance_floor(pool_size=4, top_k=2) == 0.25
+    assert load_balance_floor(pool_size=4, top_k=1) == pytest.approx(3 / 16)
+
+
+def test_load_balance_gradient_flows_through_the_router_probabilities():
+    probs = torch.tensor([[0.4, 0.3, 0.2, 0.1], [0.4, 0.3, 0.2, 0.1]], requires_grad=True)
+    value = load_balance_loss([{"gripper": _routing([[0, 1], [0, 1]], [0, 0], probs=probs)}], {"gripper": 1})
+    assert value.item() == pytest.approx(0.25)  # the value is the hard frequency's
+    value.backward()
+    # straight-through: the over-used adapters are pushed down, the idle ones up
+    assert (probs.grad[:, :2] > 0).all() and (probs.grad[:, 2:] < 0).all()
+
+
+def _manual_eq10(routes, num_pools, pool_size):
+    total = 0.0
+    for layer in routes:
+        for name, r in layer.items():
+            for pool in r.pool.unique().tolist():
+                rows = r.indices[r.pool == pool]
+                alpha = torch.zeros(pool_size)
+                for adapters in rows.tolist():
+                    for a in adapters:
+                        alpha[a] += 1.0 / rows.shape[0]
+                total += alpha.var(unbiased=False).item() / num_pools[name]
+    return total / len(routes)
+
+
+def test_load_balance_loss_of_the_real_routers_and_its_single_gripper_floor():
+    from lerobot_gvla.moa import load_balance_floor
+
+    policy = make_policy(moa_layers=[0, -1])
+    cfg = policy.config
+    vocab = cfg.gripper_vocabulary
+    pools = {"platform": len(vocab["platform"]), "gripper": len(vocab["type"])}
+    # two parallel-jaw instances share the parallel_jaw pool; the suction pool serves one gripper
+    grippers = [
+        ("franka_panda", "franka_hand"),
+        ("franka_panda", "robotiq_2f85"),
+        ("ur10", "ur10_suction_cup"),
+        ("ur10", "ur10_suction_cup"),
+    ]
+    batch = model_batch(bsize=4, grippers=grippers)
+    floor = load_balance_floor(cfg.gripper_pool_size, cfg.moa_top_k)
+    for seed in range(3):
+        torch.manual_seed(seed)
+        with torch.no_grad():
+            for moa in policy.moa.values():
+                for router in (moa.platform_router, moa.gripper_router):
+                    for p in router.parameters():
+                        p.normal_()
+        ids = policy._gripper_ids(batch)
+        _, routes, _ = policy._gripper_context(ids, capture=None)
+        lb = load_balance_loss(routes, pools)
+        assert lb.item() == pytest.approx(_manual_eq10(routes, pools, cfg.gripper_pool_size), abs=1e-6)
+        policy.train()
+        _, out = policy.forward(batch)
+        assert out["loss_lb"] == pytest.approx(lb.item(), abs=1e-6)
+        for layer in routes:
+            # every platform pool and the single-gripper suction pool sit exactly at the floor
+            suction = layer["gripper"].pool == vocab["type"].index("suction")
+            assert len(set(map(tuple, layer["gripper"].indices[suction].sort(-1).values.tolist()))) == 1
+            platform_term = (layer["platform"].pool.unique().numel() * floor) / pools["platform"]
+            gripper_rows = layer["gripper"]
+            parallel = gripper_rows.pool == vocab["type"].index("parallel_jaw")
+            alpha = torch.zeros(cfg.gripper_pool_size)
+            for adapters in gripper_rows.indices[parallel].tolist():
+                for a in adapters:
+                    alpha[a] += 0.5
+            gripper_term = (floor + alpha.var(unbiased=False).item()) / pools["gripper"]
+            assert load_balance_loss([layer], pools).item() == pytest.approx(
+                platform_term + gripper_term, abs=1e-6
+            )
+            # whatever the routers do: the floor of the 2 platform pools and the suction pool
+            lower = 2 * floor / pools["platform"] + floor / pools["gripper"]
+            assert load_balance_loss([layer], pools).item() >= lower - 1e-6
+    # gradients of L_LB alone reach the routers (through the straight-through frequencies)
+    policy.zero_grad()
+    ids = policy._gripper_ids(batch)
+    _, routes, _ = policy._gripper_context(ids, capture=None)
+    load_balance_loss(routes, pools).backward()
+    for moa in policy.moa.values():
+        assert moa.gripper_router.mlp[-1].weight.grad.abs().sum() > 0
+        assert moa.platform_router.mlp[-1].weight.grad.abs().sum() > 0
 
 
 @pytest.mark.parametrize("head_input", ["last_layer_input", "final_output"])
@@ -173,15 +272,89 @@ def test_gradients_reach_prompts_routers_adapters_and_head(head_input):
             assert named[n].grad is not None and named[n].grad.abs().sum() > 0, n
 
 
-def test_actions_depend_on_the_gripper():
-    policy = make_policy()
+def _chunk(policy, gripper, noise):
+    return policy.predict_action_chunk(model_batch(bsize=1, grippers=[gripper]), noise=noise)
+
+
+NO_PROMPTS = {"use_platform_prompt": False, "use_type_prompt": False, "use_instance_prompt": False}
+
+
+def test_actions_depend_on_the_gripper_through_the_prompts_alone():
+    """MoA off, prompts on: each prompt level changes the action."""
+    policy = make_policy(ablation="no_moa")
+    assert policy.moa is None
+    noise = torch.randn(1, 4, policy.config.max_action_dim)
+    base = _chunk(policy, ("franka_panda", "franka_hand"), noise)
+    # another instance of the same type on the same platform: only P(u) differs
+    assert not torch.allclose(base, _chunk(policy, ("franka_panda", "robotiq_2f85"), noise))
+    # another platform, same gripper: only P(r) differs
+    assert not torch.allclose(base, _chunk(policy, ("ur5", "franka_hand"), noise))
+    # the prompts are the only path: identical prompt tables make the grippers indistinguishable
+    with torch.no_grad():
+        for table in ("platform_prompts", "type_prompts", "instance_prompts"):
+            t = getattr(policy.gripper_conditioner, table)
+            t.copy_(t[:1].expand_as(t))
+    same = _chunk(policy, ("franka_panda", "franka_hand"), noise)
+    assert torch.equal(_chunk(policy, ("ur10", "ur10_suction_cup"), noise), same)
+
+
+def test_actions_depend_on_the_gripper_through_the_moa_alone(monkeypatch):
+    """Prompts off, MoA on: the adapters picked from the sample's pools change the action."""
+    from lerobot_gvla import moa as moa_module
+
+    policy = make_policy(**NO_PROMPTS)
+    assert policy.gripper_conditioner.platform_prompts is None
     with torch.no_grad():
         for moa in policy.moa.values():
             moa.gripper_adapters.up_weight.normal_(std=0.5)
+            moa.platform_adapters.up_weight.normal_(std=0.5)
     noise = torch.randn(1, 4, policy.config.max_action_dim)
-    a = policy.predict_action_chunk(model_batch(bsize=1, grippers=[DEFAULT_GRIPPERS[0]]), noise=noise)
-    b = policy.predict_action_chunk(model_batch(bsize=1, grippers=[DEFAULT_GRIPPERS[1]]), noise=noise)
-    assert not torch.allclose(a, b)
+    base = _chunk(policy, ("franka_panda", "franka_hand"), noise)
+    # without prompts the router keys are constant: only the pool (platform id, type id) differs
+    assert not torch.allclose(base, _chunk(policy, ("franka_panda", "ur10_suction_cup"), noise))
+    assert not torch.allclose(base, _chunk(policy, ("ur10", "franka_hand"), noise))
+    # same pools (same platform and type), another instance: identical, since no prompt is read
+    assert torch.equal(base, _chunk(policy, ("franka_panda", "robotiq_2f85"), noise))
+
+    # the MoA output forced to zero: the MoA-only variant no longer depends on the gripper
+    def zero_delta(self, routes):
+        fused = original(self, routes)
+        return moa_module.FusedDelta(
+            fused.w_down, fused.b_down, torch.zeros_like(fused.w_up), torch.zeros_like(fused.b_up)
+        )
+
+    original = moa_module.DualMoA.prepare
+    monkeypatch.setattr(moa_module.DualMoA, "prepare", zero_delta)
+    policy._inference_cache.clear()
+    zero = _chunk(policy, ("franka_panda", "franka_hand"), noise)
+    assert torch.equal(zero, _chunk(policy, ("ur10", "ur10_suction_cup"), noise))
+    assert not torch.allclose(zero, base)
+
+
+def test_moa_routing_ignoring_the_pool_would_be_caught():
+    """Pool routing is what separates grippers when the router keys are equal."""
+    policy = make_policy(**NO_PROMPTS)
+    with torch.no_grad():
+        for moa in policy.moa.values():
+            moa.gripper_adapters.up_weight.normal_(std=0.5)
+    ids = policy._gripper_ids(model_batch(bsize=3))
+    _, routes, _ = policy._gripper_context(ids, capture=None)
+    for layer in routes:
+        assert torch.equal(layer["gripper"].pool, ids.type)
+        assert torch.equal(layer["platform"].pool, ids.platform)
+    noise = torch.randn(1, 4, policy.config.max_action_dim)
+    a = _chunk(policy, ("franka_panda", "franka_hand"), noise)
+    assert not torch.allclose(a, _chunk(policy, ("franka_panda", "ur10_suction_cup"), noise))
+    with torch.no_grad():  # make every type pool a copy of pool 0: routing by pool can no longer matter
+        for moa in policy.moa.values():
+            for p in moa.gripper_adapters.parameters():
+                p.copy_(p[:1].expand_as(p))
+            for p in moa.gripper_router.mlp[-1].parameters():
+                view = p.view(len(policy.config.gripper_vocabulary["type"]), -1, *p.shape[1:])
+                view.copy_(view[:1].expand_as(view))
+    policy._inference_cache.clear()
+    a = _chunk(policy, ("franka_panda", "franka_hand"), noise)
+    assert torch.allclose(a, _chunk(policy, ("franka_panda", "ur10_suction_cup"), noise), atol=1e-6)
 
 
 def test_plugin_discovery_registers_gvla():

@@ -8,12 +8,12 @@ import torch
 from gvla_helpers import make_config, make_dataset, make_policy, model_batch
 from lerobot.processor import TransitionKey
 
-from lerobot_gvla.configuration_gvla import GripperVocabularyError
 from lerobot_gvla.processor_gvla import (
     GVLAGripperProcessorStep,
     make_gvla_pre_post_processors,
     sanitize_stats,
 )
+from lerobot_gvla.vocabulary import GripperVocabularyError
 from miga_taxonomy import default_taxonomy
 
 
@@ -28,21 +28,62 @@ def test_dataset_with_unknown_gripper_gives_clear_error(tmp_path):
     vocab = default_taxonomy().vocabulary()
     vocab["instance"].append("mystery_hand")
     ds = make_dataset(
-        tmp_path / "ds", vocabulary=vocab, grippers=[("ur5", "franka_hand")], episodes=1, frames=2
+        tmp_path / "ds",
+        vocabulary=vocab,
+        grippers=[("ur5", "franka_hand")],
+        episodes=1,
+        frames=2,
+        instance_types={"mystery_hand": "parallel_jaw"},
     )
     cfg = make_config()
     cfg.resolve_vocabulary()  # a checkpoint that only knows the taxonomy
     with pytest.raises(GripperVocabularyError, match=r"mystery_hand.*known instances.*adapt_instances"):
         cfg.resolve_vocabulary(ds.meta)
+    # a fresh config takes the dataset's extra instance with the type its miga.json gives
+    fresh = make_config()
+    fresh.resolve_vocabulary(ds.meta)
+    assert fresh.gripper_vocabulary["instance"][-1] == "mystery_hand"
+    assert fresh.gripper_instance_types["mystery_hand"] == "parallel_jaw"
 
 
-def test_unknown_type_of_dataset_instance(tmp_path):
+def test_unknown_name_without_miga_description_is_named(tmp_path):
     vocab = default_taxonomy().vocabulary()
     vocab["instance"].append("mystery_hand")
     ds = make_dataset(
-        tmp_path / "ds", vocabulary=vocab, grippers=[("ur5", "franka_hand")], episodes=1, frames=2
+        tmp_path / "ds",
+        vocabulary=vocab,
+        grippers=[("ur5", "franka_hand")],
+        episodes=1,
+        frames=2,
+        write_miga_json=False,
     )
-    with pytest.raises(GripperVocabularyError, match="no type for it"):
+    with pytest.raises(GripperVocabularyError, match=r"test/miga_tiny.*'mystery_hand'.*miga.json"):
+        make_config().resolve_vocabulary(ds.meta)
+
+
+def test_dataset_with_gripper_ids_but_no_vocabulary_is_refused_before_training(tmp_path):
+    """A MiGA 1.x or hand-edited dataset: ids in the frames, no vocabulary in the features' names."""
+    from lerobot_gvla.modeling_gvla import GVLAPolicy
+
+    ds = make_dataset(tmp_path / "ds", vocabulary_in_features=False, episodes=1, frames=2)
+    pattern = r"dataset 'test/miga_tiny'.*observation\.gripper\.platform.*no vocabulary.*miga-repair"
+    with pytest.raises(GripperVocabularyError, match=pattern):
+        GVLAPolicy(make_config(), dataset_meta=ds.meta)
+    # the miga.json that would have told the order is not read in its place: still refused
+    assert (tmp_path / "ds" / "meta" / "miga.json").is_file()
+    with pytest.raises(GripperVocabularyError, match="miga-repair"):
+        make_gvla_pre_post_processors(make_config(), dataset_stats=ds.meta.stats, dataset_meta=ds.meta)
+    # the gripper-agnostic backbone does not read the ids, so it trains on such a dataset
+    make_config(gripper_tokenizer="none").resolve_vocabulary(ds.meta)
+
+
+def test_dataset_ids_outside_their_vocabulary_are_refused(tmp_path):
+    from miga_taxonomy import GRIPPER_KEYS
+
+    ds = make_dataset(tmp_path / "ds", episodes=1, frames=2)
+    key = GRIPPER_KEYS["instance"]
+    ds.meta.stats[key]["max"] = np.array([99])
+    with pytest.raises(GripperVocabularyError, match=r"observation\.gripper\.instance.*99.*miga-repair"):
         make_config().resolve_vocabulary(ds.meta)
 
 
@@ -71,16 +112,21 @@ def test_adapt_instance_of_unknown_type():
         make_policy(adapt_instances=["blob"])
 
 
+def _live(obs, vocab=None):
+    info = {"gripper_vocabulary": vocab} if vocab is not None else {}
+    return {TransitionKey.OBSERVATION: dict(obs), TransitionKey.INFO: info}
+
+
 def test_step_rejects_out_of_range_and_partial_ids():
     vocab = default_taxonomy().vocabulary()
     step = GVLAGripperProcessorStep(model_vocabulary=vocab)
     obs = {k: v for k, v in model_batch(bsize=1).items() if k.startswith("observation.gripper")}
     bad = dict(obs, **{"observation.gripper.instance": torch.tensor([99])})
-    with pytest.raises(GripperVocabularyError, match="outside the live vocabulary"):
-        step({TransitionKey.OBSERVATION: bad})
+    with pytest.raises(GripperVocabularyError, match="index .99. outside the declared vocabulary"):
+        step(_live(bad, vocab))
     partial = {k: v for k, v in obs.items() if not k.endswith("type")}
     with pytest.raises(GripperVocabularyError, match="missing"):
-        step({TransitionKey.OBSERVATION: partial})
+        step(_live(partial, vocab))
     # no gripper and no fixed one in the step: left to the policy's --policy.fixed_gripper
     empty = {TransitionKey.OBSERVATION: {"observation.state": torch.zeros(1, 8)}}
     assert "observation.gripper.type" not in step(empty)[TransitionKey.OBSERVATION]
@@ -95,6 +141,30 @@ def test_step_rejects_out_of_range_and_partial_ids():
                 TransitionKey.COMPLEMENTARY_DATA: {"episode_index": torch.tensor([0])},
             }
         )
+
+
+def test_step_never_guesses_a_vocabulary():
+    """Ids whose source declares no vocabulary are refused, never read in taxonomy order."""
+    vocab = default_taxonomy().vocabulary()
+    obs = {k: v for k, v in model_batch(bsize=1).items() if k.startswith("observation.gripper")}
+    step = GVLAGripperProcessorStep(model_vocabulary=vocab)
+    with pytest.raises(GripperVocabularyError, match=r"live batch.*declares no vocabulary.*live_vocabulary"):
+        step({TransitionKey.OBSERVATION: dict(obs)})
+    dataset_batch = {
+        TransitionKey.OBSERVATION: dict(obs),
+        TransitionKey.COMPLEMENTARY_DATA: {"episode_index": torch.tensor([0])},
+    }
+    with pytest.raises(GripperVocabularyError, match="dataset batch.*without a dataset vocabulary"):
+        step(dataset_batch)
+    # a declared vocabulary in another order is read by name
+    reversed_vocab = {k: list(reversed(v)) for k, v in vocab.items()}
+    ids = {f"observation.gripper.{lv}": torch.tensor([0]) for lv in ("platform", "type", "instance")}
+    out = step(_live(ids, reversed_vocab))[TransitionKey.OBSERVATION]
+    assert vocab["instance"][out["observation.gripper.instance"].item()] == vocab["instance"][-1]
+    # an explicit live_vocabulary (a deployment) serves batches that declare none
+    step = GVLAGripperProcessorStep(model_vocabulary=vocab, live_vocabulary=reversed_vocab)
+    out = step({TransitionKey.OBSERVATION: dict(ids)})[TransitionKey.OBSERVATION]
+    assert vocab["platform"][out["observation.gripper.platform"].item()] == vocab["platform"][-1]
 
 
 def test_policy_without_gripper_in_batch_uses_its_fixed_gripper_or_says_so():
@@ -149,10 +219,8 @@ def test_degenerate_stats_do_not_blow_up_inputs(tmp_path):
     assert torch.allclose(post(out["action"]), raw["action"], atol=1e-5)
 
 
-def test_live_batches_use_the_taxonomy_dataset_batches_the_dataset_vocabulary(tmp_path):
-    """A MiGA dataset lists only its grippers (its own order); an env emits taxonomy indices."""
-    import json
-
+def test_dataset_batches_use_the_dataset_vocabulary_live_batches_the_declared_one(tmp_path):
+    """A dataset that lists only its grippers (its own order) next to an env that declares its own."""
     tax = default_taxonomy()
     local = {
         "platform": ["ur10", "franka_panda"],
@@ -166,15 +234,9 @@ def test_live_batches_use_the_taxonomy_dataset_batches_the_dataset_vocabulary(tm
         episodes=2,
         frames=2,
     )
-    # the MiGA writer's self-describing miga.json
-    meta = json.loads((tmp_path / "ds" / "meta" / "miga.json").read_text())
-    meta["gripper_instances"] = {
-        n: {"type": tax.type_of(n), "descriptor": list(tax.instance(n).descriptor())}
-        for n in local["instance"]
-    }
-    (tmp_path / "ds" / "meta" / "miga.json").write_text(json.dumps(meta))
     policy = make_policy()
     pre, _ = make_gvla_pre_post_processors(policy.config, dataset_stats=ds.meta.stats, dataset_meta=ds.meta)
+    assert policy.config.dataset_gripper_vocabulary == local
     model_vocab = policy.config.gripper_vocabulary
     step = next(s for s in pre.steps if isinstance(s, GVLAGripperProcessorStep))
     ids = {
@@ -188,14 +250,16 @@ def test_live_batches_use_the_taxonomy_dataset_batches_the_dataset_vocabulary(tm
             TransitionKey.COMPLEMENTARY_DATA: {"episode_index": torch.tensor([0])},
         }
     )
-    live = step({TransitionKey.OBSERVATION: dict(ids), TransitionKey.COMPLEMENTARY_DATA: {"task": ["x"]}})
+    live = step(
+        {
+            TransitionKey.OBSERVATION: dict(ids),
+            TransitionKey.COMPLEMENTARY_DATA: {"task": ["x"]},
+            TransitionKey.INFO: {"gripper_vocabulary": tax.vocabulary()},
+        }
+    )
+    instance = "observation.gripper.instance"
     assert (
-        model_vocab["instance"][
-            from_dataset[TransitionKey.OBSERVATION]["observation.gripper.instance"].item()
-        ]
+        model_vocab["instance"][from_dataset[TransitionKey.OBSERVATION][instance].item()]
         == "ur10_suction_cup"
     )
-    assert (
-        model_vocab["instance"][live[TransitionKey.OBSERVATION]["observation.gripper.instance"].item()]
-        == tax.instance_names[0]
-    )
+    assert model_vocab["instance"][live[TransitionKey.OBSERVATION][instance].item()] == tax.instance_names[0]

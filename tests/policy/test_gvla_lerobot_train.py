@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -42,6 +43,18 @@ def _run(args: list[str], log: Path) -> str:
     return proc.stdout + proc.stderr
 
 
+def _logged(log: str, name: str) -> list[float]:
+    """The values of one logged metric, in order (lerobot-train averages them over each log period)."""
+    return [float(v) for v in re.findall(rf"(?<![\w/]){name}:([-0-9.e]+)", log)]
+
+
+FAST = [
+    "--policy.optimizer_lr=1e-3",
+    "--policy.scheduler_warmup_steps=1",
+    "--policy.scheduler_decay_steps=1000",
+]
+
+
 def test_lerobot_train_checkpoint_resume_adapt_and_eval_load(tmp_path):
     ds_root = tmp_path / "ds"
     make_dataset(ds_root, episodes=3, frames=8)
@@ -53,11 +66,14 @@ def test_lerobot_train_checkpoint_resume_adapt_and_eval_load(tmp_path):
         "--num_workers=0",
     ]
     log = _run(
-        [*TINY, *common, f"--output_dir={out}", "--steps=20", "--save_freq=10", "--log_freq=5"],
+        [*TINY, *FAST, *common, f"--output_dir={out}", "--steps=20", "--save_freq=10", "--log_freq=5"],
         tmp_path / "a.log",
     )
-    for part in ("loss_action:", "loss_gripper:", "loss_lb:"):
-        assert part in log, part
+    for part in ("loss_action", "loss_gripper", "loss_lb"):
+        assert len(_logged(log, part)) == 4, part
+    losses, gripper = _logged(log, "loss"), _logged(log, "loss_gripper")
+    assert len(losses) == 4 and losses[-1] < losses[0], losses
+    assert gripper[-1] < gripper[0], gripper
     ckpt = out / "checkpoints" / "last" / "pretrained_model"
     assert (ckpt / "model.safetensors").is_file() and (ckpt / "policy_preprocessor.json").is_file()
     assert "gvla_gripper_processor" in (ckpt / "policy_preprocessor.json").read_text()
@@ -77,7 +93,7 @@ def test_lerobot_train_checkpoint_resume_adapt_and_eval_load(tmp_path):
         new_root,
         grippers=[("franka_panda", "new_jaw")],
         episodes=2,
-        frames=8,
+        frames=16,
         vocabulary=vocab,
         instance_types={"new_jaw": "parallel_jaw"},
         repo_id="test/miga_new",
@@ -96,18 +112,26 @@ def test_lerobot_train_checkpoint_resume_adapt_and_eval_load(tmp_path):
             "--batch_size=4",
             "--num_workers=0",
             f"--output_dir={adapt_out}",
-            "--steps=4",
-            "--save_freq=4",
-            "--log_freq=2",
+            "--policy.optimizer_lr=1e-2",
+            "--policy.scheduler_warmup_steps=1",
+            "--steps=12",
+            "--save_freq=12",
+            "--log_freq=4",
         ],
         tmp_path / "c.log",
     )
     assert "new gripper instance(s) ['new_jaw']" in log
+    # only the gripper parts train: the gripper-type loss of the new gripper's data falls fast (the
+    # action loss moves little in 12 steps of flow-matching noise)
+    gripper = _logged(log, "loss_gripper")
+    assert len(gripper) == 3 and gripper[-1] < 0.5 * gripper[0], gripper
 
     # load the adapted checkpoint the way lerobot-eval does (config from path, processors from path)
     from lerobot.configs import PreTrainedConfig
     from lerobot.datasets import LeRobotDataset
     from lerobot.policies.factory import make_policy, make_pre_post_processors
+
+    from lerobot_gvla import register  # noqa: F401  (what LeRobot's plugin discovery imports)
 
     adapted = adapt_out / "checkpoints" / "last" / "pretrained_model"
     cfg = PreTrainedConfig.from_pretrained(adapted)
