@@ -193,7 +193,41 @@ CORRUPTIONS = {
         lambda r: [p.unlink() for p in r.glob("videos/observation.images.wrist/*/*.mp4")],
         "of 'observation.images.wrist' is missing",
     ),
+    "video cut to a third": (
+        lambda r: _cut_video(r, "observation.images.front"),
+        "would raise FrameTimestampError",
+    ),
+    "depth video of random bytes": (
+        lambda r: _random_video(r, "observation.images.front_depth"),
+        "cannot be decoded past frame 0",
+    ),
+    "NaN in action": (
+        data_col("action", lambda v: [v[0], [float("nan"), *v[1][1:]], *v[2:]]),
+        "data episode 0 frame 1: 'action' holds non-finite values (NaN at dimension(s) [0])",
+    ),
+    "inf in state": (
+        data_col("observation.state", lambda v: [*v[:3], [*v[3][:7], float("inf")], *v[4:]]),
+        "'observation.state' holds non-finite values (inf at dimension(s) [7])",
+    ),
+    "NaN in environment state": (
+        data_col("observation.environment_state", lambda v: [[float("nan")] * len(v[0]), *v[1:]]),
+        "'observation.environment_state' holds non-finite values (NaN",
+    ),
 }
+
+
+def _video(root: Path, key: str) -> Path:
+    return sorted(root.glob(f"videos/{key}/*/*.mp4"))[0]
+
+
+def _cut_video(root: Path, key: str) -> None:
+    path = _video(root, key)
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
+
+
+def _random_video(root: Path, key: str) -> None:
+    path = _video(root, key)
+    path.write_bytes(np.random.default_rng(0).integers(0, 256, path.stat().st_size, dtype=np.uint8).tobytes())
 
 
 def test_valid_dataset_passes(synth_dataset, capsys):
@@ -209,6 +243,21 @@ def test_validate_catches(kind, synth_copy):
     corrupt(synth_copy)
     problems = [str(p) for p in validate_dataset(synth_copy)]
     assert any(expected in p for p in problems), f"{kind}: expected {expected!r} in {problems}"
+
+
+@pytest.mark.parametrize("kind", ["video cut to a third", "depth video of random bytes"])
+def test_damaged_video_fails_lerobot_and_validate_says_so(kind, synth_copy, capsys):
+    """What validate reports is what LeRobotDataset trips on; --quick skips the decoding."""
+    from lerobot.datasets import LeRobotDataset
+
+    CORRUPTIONS[kind][0](synth_copy)
+    ds = LeRobotDataset("x/y", root=synth_copy, video_backend="pyav")
+    with pytest.raises(Exception):  # noqa: B017  (FrameTimestampError, or PyAV's InvalidDataError)
+        ds[len(ds) - 1]
+    assert validate_main(["--root", str(synth_copy)]) == 1
+    assert CORRUPTIONS[kind][1] in capsys.readouterr().out
+    assert validate_main(["--root", str(synth_copy), "--quick", "true"]) == 0
+    assert "valid MiGA dataset" in capsys.readouterr().out
 
 
 def test_cli_lists_every_problem_with_location(synth_copy, capsys):

@@ -25,9 +25,14 @@ from typing import Any
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 
-from lerobot_gvla.miga.episodes import atomic_write_table, data_files, episode_files
+from lerobot_gvla.miga.episodes import (
+    atomic_write_table,
+    data_files,
+    episode_files,
+    read_parquet,
+    read_parquet_schema,
+)
 from lerobot_gvla.miga.metadata import MigaInfo, canonical_order, read_miga_info, write_miga_info
 from lerobot_gvla.miga.schema import (
     GRIPPER_KEYS,
@@ -37,7 +42,7 @@ from lerobot_gvla.miga.schema import (
     identity_features,
     index_keys,
 )
-from lerobot_gvla.miga.writer import staging_path
+from lerobot_gvla.miga.writer import clean_stale_staging, ensure_writable_parent, staging_path
 from miga_taxonomy import Taxonomy, default_taxonomy
 
 logger = logging.getLogger(__name__)
@@ -193,9 +198,11 @@ def aggregate_miga(
     srcs = _as_sources(sources)
     if root.exists():
         raise MigaFormatError(f"output folder {root} already exists; choose another one")
+    clean_stale_staging(root, ("aggregate", "reconcile"))  # what a killed merge left
     infos = [read_miga_info(r) for _, r in srcs]
     check_compatible(srcs)
     merged, remaps = merge_infos(infos, taxonomy)
+    ensure_writable_parent(root)
     merged.provenance = dict(provenance or {})
     if record_sources:
         merged.provenance["aggregated_from"] = [{"repo_id": rid, "root": str(r)} for rid, r in srcs]
@@ -263,7 +270,7 @@ def remap_indices(
     columns = list(maps)
     per_episode: dict[str, dict[int, np.ndarray]] = {c: {} for c in columns}
     for path in data_files(root):
-        table = pq.read_table(path)
+        table = read_parquet(path)
         ep = table.column("episode_index").to_numpy()
         for col in columns:
             lut = np.asarray(maps[col], dtype=np.int64)
@@ -284,7 +291,7 @@ def remap_indices(
 
     ep_stats: list[dict[str, dict[str, np.ndarray]]] = []
     for path in episode_files(root):
-        table = pq.read_table(path)
+        table = read_parquet(path)
         order = table.column("episode_index").to_pylist()
         for col in columns:
             stats_rows = [
@@ -342,9 +349,9 @@ def refresh_global_stats(root: Path, keys: Sequence[str]) -> None:
 
     ep_stats: list[dict[str, dict[str, np.ndarray]]] = []
     for path in episode_files(root):
-        names = pq.read_schema(path).names
+        names = read_parquet_schema(path).names
         cols = [n for n in names if n.startswith("stats/") and n.split("/")[1] in keys]
-        table = pq.read_table(path, columns=cols)
+        table = read_parquet(path, columns=cols)
         rows = table.to_pylist()
         for row in rows:
             ep: dict[str, dict[str, np.ndarray]] = {}

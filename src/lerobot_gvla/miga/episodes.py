@@ -28,6 +28,22 @@ DATA_GLOB = "data/*/*.parquet"
 _ARROW_TYPES = {str: pa.string(), bool: pa.bool_(), int: pa.int64()}
 
 
+def read_parquet(path: str | os.PathLike, columns: Sequence[str] | None = None) -> pa.Table:
+    """``pyarrow.parquet.read_table``, with an unreadable file named in a :class:`MigaFormatError`."""
+    try:
+        return pq.read_table(path, columns=None if columns is None else list(columns))
+    except (pa.ArrowException, OSError) as err:
+        raise MigaFormatError(f"{path}: unreadable parquet file ({' '.join(str(err).split())})") from None
+
+
+def read_parquet_schema(path: str | os.PathLike) -> pa.Schema:
+    """``pyarrow.parquet.read_schema``, with an unreadable file named in a :class:`MigaFormatError`."""
+    try:
+        return pq.read_schema(path)
+    except (pa.ArrowException, OSError) as err:
+        raise MigaFormatError(f"{path}: unreadable parquet file ({' '.join(str(err).split())})") from None
+
+
 def episode_files(root: str | os.PathLike) -> list[Path]:
     return sorted(Path(root).glob(EPISODES_GLOB))
 
@@ -70,7 +86,7 @@ def read_episode_table(root: str | os.PathLike, with_stats: bool = False) -> lis
         raise MigaFormatError(f"{Path(root) / 'meta/episodes'}: no episodes parquet file")
     rows: list[dict[str, Any]] = []
     for path in files:
-        schema = pq.read_schema(path)
+        schema = read_parquet_schema(path)
         cols = [
             c
             for c in schema.names
@@ -80,7 +96,7 @@ def read_episode_table(root: str | os.PathLike, with_stats: bool = False) -> lis
             or c.startswith("data/")
             or (with_stats and c.startswith("stats/"))
         ]
-        table = pq.read_table(path, columns=cols)
+        table = read_parquet(path, columns=cols)
         for row in table.to_pylist():
             row["_file"] = str(path.relative_to(root))
             rows.append(row)
@@ -108,7 +124,7 @@ def write_episode_columns(
     files = episode_files(root)
     seen: set[int] = set()
     for path in files:
-        table = pq.read_table(path)
+        table = read_parquet(path)
         order = table.column("episode_index").to_pylist()
         missing = [e for e in order if e not in values]
         if missing:
@@ -144,11 +160,11 @@ def read_frame_columns(
     ep_filter = None if episodes is None else pa.array(sorted(set(int(e) for e in episodes)), pa.int64())
     parts: dict[str, list[np.ndarray]] = {c: [] for c in wanted}
     for path in files:
-        names = pq.read_schema(path).names
+        names = read_parquet_schema(path).names
         missing = [c for c in wanted if c not in names]
         if missing:
             raise MigaFormatError(f"{path}: missing column(s) {missing}")
-        table = pq.read_table(path, columns=wanted)
+        table = read_parquet(path, columns=wanted)
         if ep_filter is not None:
             table = table.filter(pc.is_in(table.column("episode_index"), value_set=ep_filter))
         for c in wanted:

@@ -117,6 +117,11 @@ def check_plan(plan: GenerationPlan) -> None:
         raise MigaFormatError(
             f"--shard_index must be in [0, --num_shards) = [0, {plan.num_shards}), got {plan.shard_index}"
         )
+    from lerobot_gvla.miga.writer import resolve_vcodec
+
+    opts = plan.source_options or {}
+    rendered = opts.get("render", True) and opts.get("image_size") is not None
+    resolve_vcodec(plan.vcodec, opts.get("image_size") if rendered else None)  # unknown codecs fail here
 
 
 def resolve_cells(plan: GenerationPlan, source) -> list[Cell]:
@@ -354,8 +359,9 @@ def _completed_parts(parts_dir: Path) -> set[str]:
 
 
 def _clean_stale(root: Path, parts_dir: Path) -> None:
-    for p in root.parent.glob(f".{root.name}.aggregate-*"):
-        shutil.rmtree(p, ignore_errors=True)
+    from lerobot_gvla.miga.writer import clean_stale_staging
+
+    clean_stale_staging(root, ("aggregate", "reconcile"))
     if parts_dir.is_dir():
         for p in parts_dir.glob("*.tmp"):
             shutil.rmtree(p, ignore_errors=True)
@@ -389,7 +395,8 @@ def generate(
     digest = plan.digest()
     parts_dir = parts_dir_for(root)
 
-    if root.exists():
+    empty_root = root.is_dir() and not any(root.iterdir())
+    if root.exists() and not empty_root:
         try:
             done_digest = read_miga_info(root).provenance.get("generation", {}).get("digest")
         except MigaFormatError:
@@ -403,6 +410,13 @@ def generate(
         logger.info("%s is already complete (plan %s): nothing to do", root, digest)
         return {"root": str(root), "status": "complete", "new_episodes": 0}
 
+    from lerobot_gvla.miga.writer import ensure_writable_parent
+
+    ensure_writable_parent(root)
+    try:
+        layout, env_dims = plan_layout(source, cells)  # env errors surface here, before any work
+    finally:
+        source.close()
     parts_dir.mkdir(parents=True, exist_ok=True)
     plan_path = parts_dir / PLAN_FILE
     if plan_path.exists():
@@ -436,8 +450,6 @@ def generate(
     t0, c0 = time.time(), time.process_time()
     results: list[dict] = []
     bar = tqdm(total=total_eps, initial=resumed_eps, desc="episodes", unit="ep", disable=not progress)
-    layout, env_dims = plan_layout(source, cells)  # env errors surface here, before any work
-    source.close()
     args = [
         (
             p,
@@ -498,6 +510,8 @@ def generate(
     prov = {
         "generation": {"digest": digest, "plan": asdict(plan), "parts": len(mine)},
     }
+    if empty_root and root.is_dir() and not any(root.iterdir()):
+        root.rmdir()  # the merge renames the finished dataset into place
     aggregate_miga(
         [(plan.repo_id, parts_dir / p.id) for p in mine],
         plan.repo_id,

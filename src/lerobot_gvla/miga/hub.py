@@ -14,9 +14,10 @@ import shutil
 from pathlib import Path
 
 from lerobot_gvla.miga.schema import MigaFormatError
-from lerobot_gvla.miga.writer import staging_path
+from lerobot_gvla.miga.swap import IN_PLACE_UPDATES, recover_all
+from lerobot_gvla.miga.writer import clean_stale_staging, ensure_writable_parent, staging_path
 
-_IGNORE = ("images", ".miga-tag-staging", ".miga-tag-backup")
+_IGNORE = ("images", *(name for update in IN_PLACE_UPDATES for name in update[:2]))
 
 
 def is_local_target(target: str | os.PathLike) -> bool:
@@ -40,6 +41,8 @@ def _copy_dataset(src: Path, dst: Path) -> Path:
         raise MigaFormatError(f"{dst} already exists; not overwriting it")
     if not (src / "meta" / "info.json").is_file():
         raise MigaFormatError(f"{src} is not a LeRobotDataset (meta/info.json missing)")
+    ensure_writable_parent(dst, "the target")
+    clean_stale_staging(dst, ("copy",))
     tmp = staging_path(dst, "copy")
     try:
         shutil.copytree(src, tmp, ignore=shutil.ignore_patterns(*_IGNORE))
@@ -50,6 +53,18 @@ def _copy_dataset(src: Path, dst: Path) -> Path:
     return dst
 
 
+class InvalidDatasetError(MigaFormatError):
+    """A push refused because the dataset does not pass :func:`validate_dataset`."""
+
+    def __init__(self, root: Path, problems: list) -> None:
+        self.root, self.problems = root, list(problems)
+        first = "; ".join(str(p) for p in self.problems[:3])
+        super().__init__(
+            f"refusing to push {root}: miga-validate found {len(self.problems)} problem(s) ({first}); fix them "
+            "(see miga-validate) or pass --force=true to push it anyway"
+        )
+
+
 def push_dataset(
     root: str | os.PathLike,
     target: str | os.PathLike,
@@ -57,11 +72,23 @@ def push_dataset(
     private: bool | None = None,
     branch: str | None = None,
     token: str | None = None,
+    force: bool = False,
 ) -> str:
-    """Upload (hub id) or copy (local folder) the dataset at ``root``; returns where it went."""
+    """Upload (hub id) or copy (local folder) the dataset at ``root``; returns where it went.
+
+    The dataset is validated first (every check of ``miga-validate``, videos decoded) and an
+    invalid one is refused with :class:`InvalidDatasetError` before anything is written or sent;
+    ``force=True`` pushes it anyway.
+    """
     root = Path(root)
     if not (root / "meta" / "info.json").is_file():
         raise MigaFormatError(f"--root {root} is not a LeRobotDataset (meta/info.json missing)")
+    if not force:
+        from lerobot_gvla.miga.validate import validate_dataset
+
+        problems = validate_dataset(root)
+        if problems:
+            raise InvalidDatasetError(root, problems)
     if is_local_target(target):
         return str(_copy_dataset(root, _local_path(target)))
     from huggingface_hub import HfApi
@@ -101,6 +128,8 @@ def pull_dataset(
         return _copy_dataset(_local_path(source), root)
     from huggingface_hub import snapshot_download
 
+    ensure_writable_parent(root)
+    clean_stale_staging(root, ("pull",))
     tmp = staging_path(root, "pull")
     try:
         try:
@@ -126,6 +155,8 @@ def resolve_root(repo_id: str, root: str | os.PathLike | None, *, pull: bool = T
 
     ``root`` given and present: it. ``root`` absent: ``$HF_LEROBOT_HOME/<repo_id>``. If that folder
     does not exist and ``pull``, the dataset is pulled there from ``repo_id`` (a hub id or a folder).
+    An in-place update of the folder that a kill interrupted (``miga-tag``, ``miga-repair``) is
+    completed or undone first, so a dataset whose ``meta/`` was parked mid-swap is found.
     """
     if root is not None:
         path = Path(root)
@@ -133,6 +164,7 @@ def resolve_root(repo_id: str, root: str | os.PathLike | None, *, pull: bool = T
         from lerobot.utils.constants import HF_LEROBOT_HOME
 
         path = Path(HF_LEROBOT_HOME) / repo_id
+    recover_all(path)
     if (path / "meta" / "info.json").is_file():
         return path
     if pull and repo_id and not path.exists():

@@ -352,7 +352,7 @@ def import_published(
     """Convert the published layout at ``src_root`` into a MiGA dataset at ``root``."""
     from tqdm import tqdm
 
-    from lerobot_gvla.miga.writer import MigaDatasetWriter
+    from lerobot_gvla.miga.writer import MigaDatasetWriter, ensure_writable_parent, resolve_vcodec
 
     root = Path(root)
     taxonomy = taxonomy or default_taxonomy()
@@ -360,6 +360,8 @@ def import_published(
         raise MigaFormatError(f"--category {category!r} is not one of {', '.join(TASK_CATEGORIES)}")
     if root.exists():
         raise MigaFormatError(f"output folder {root} already exists; choose another --root or remove it")
+    resolve_vcodec(vcodec)  # an unknown codec name fails here, before any work
+    ensure_writable_parent(root)
     gmap = load_gripper_map(gripper_map, taxonomy)
     src = PublishedDataset(src_root)
     ids = src.gripper_ids()

@@ -31,12 +31,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pyarrow.parquet as pq
 
 from lerobot_gvla.miga.episodes import (
     episode_files,
     read_episode_table,
     read_frame_columns,
+    read_parquet_schema,
     write_episode_columns,
 )
 from lerobot_gvla.miga.metadata import (
@@ -67,7 +67,6 @@ logger = logging.getLogger(__name__)
 
 STAGING = ".miga-repair-staging"
 BACKUP = ".miga-repair-backup"
-READY = "READY"
 
 
 @dataclass
@@ -189,16 +188,17 @@ def repair_dataset(
 ) -> RepairReport:
     """Rebuild ``meta/miga.json`` and the ``miga/*`` episode columns of the dataset at ``root``."""
     from lerobot_gvla.miga.aggregate import remap_indices
-    from lerobot_gvla.miga.tagger import layout_from_features, recover, swap_in
+    from lerobot_gvla.miga.swap import mark_ready, recover_all, start_staging, swap_in
+    from lerobot_gvla.miga.tagger import layout_from_features
 
     root = Path(root)
     taxonomy = taxonomy or default_taxonomy()
     report = RepairReport(str(root))
     # --- checks, before any work ------------------------------------------------------------------
     info_path = root / "meta" / "info.json"
+    recover_all(root)  # before the root check: a kill may have parked meta/
     if not info_path.is_file():
         raise MigaFormatError(f"--root {root}: not a LeRobotDataset (meta/info.json missing)")
-    recover(root, STAGING, BACKUP)
     lr_info = json.loads(info_path.read_text())
     if lr_info.get("codebase_version") != "v3.0":
         raise MigaFormatError(
@@ -278,7 +278,7 @@ def repair_dataset(
 
     # --- per-episode columns -----------------------------------------------------------------------
     rows = read_episode_table(root)
-    present = set(pq.read_schema(episode_files(root)[0]).names)
+    present = set(read_parquet_schema(episode_files(root)[0]).names)
     missing = [f for f, c in EPISODE_COLUMNS.items() if c not in present]
     # the dataset it came from is authoritative for every per-episode field it has
     ref_rows = _match_reference(root, ref_root, features) if ref_root is not None else {}
@@ -382,10 +382,9 @@ def repair_dataset(
 
     # --- stage, then swap --------------------------------------------------------------------------
     staging, backup = root / STAGING, root / BACKUP
-    shutil.rmtree(staging, ignore_errors=True)
     names = ("meta", "data") if upgrade is not None else ("meta",)
     try:
-        staging.mkdir()
+        start_staging(staging)
         for name in names:
             shutil.copytree(root / name, staging / name)
         if upgrade is not None:
@@ -394,7 +393,7 @@ def repair_dataset(
         if writable:
             write_episode_columns(staging, values, fields=writable)
         write_miga_info(staging, new)
-        (staging / READY).write_text("complete\n")
+        mark_ready(staging)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise

@@ -10,9 +10,10 @@ frame keeping its gripper. Videos are untouched.
 
 Atomicity: the new ``meta/`` and ``data/`` are built in ``<root>/.miga-tag-staging`` and swapped in
 with four renames (old folders parked in ``<root>/.miga-tag-backup``). An error before the swap
-leaves the dataset exactly as it was; an error during the swap rolls it back. Were the process
-killed inside the swap itself, the next ``miga-tag`` run on the folder completes or undoes it
-first (the staging folder carries a READY marker once complete).
+leaves the dataset exactly as it was; an error during the swap rolls it back. Killed at any point,
+the next ``miga-tag`` (or any other ``miga-*`` tool opening the folder) completes or undoes the
+update first (the staging folder carries a READY marker once complete; see
+:mod:`lerobot_gvla.miga.swap`). Re-running the same command on a dataset it already tagged with exactly these values is a no-op.
 """
 
 from __future__ import annotations
@@ -26,15 +27,21 @@ from typing import Any
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 
-from lerobot_gvla.miga.episodes import atomic_write_table, hf_features_metadata_add, write_episode_columns
+from lerobot_gvla.miga.episodes import (
+    atomic_write_table,
+    hf_features_metadata_add,
+    read_episode_table,
+    read_parquet,
+    write_episode_columns,
+)
 from lerobot_gvla.miga.metadata import MigaInfo, read_miga_info, write_miga_info
 from lerobot_gvla.miga.schema import (
     ACTION_DIM,
     ACTION_KEY,
     ACTION_LAYOUT,
     DEPTH_SUFFIX,
+    EPISODE_COLUMNS,
     GRIPPER_KEYS,
     IMAGE_KEY_PREFIX,
     MIGA_INFO_PATH,
@@ -49,69 +56,36 @@ from lerobot_gvla.miga.schema import (
     MigaFormatError,
     identity_features,
 )
+from lerobot_gvla.miga.swap import (  # READY, SWAPPED: re-exported for callers of this module
+    READY,  # noqa: F401
+    SWAPPED,  # noqa: F401
+    mark_ready,
+    recover_all,
+    start_staging,
+    swap_in,
+)
+from lerobot_gvla.miga.swap import recover as _recover
 from miga_taxonomy import Taxonomy, TaxonomyError, default_taxonomy
 
 logger = logging.getLogger(__name__)
 
 STAGING = ".miga-tag-staging"
 BACKUP = ".miga-tag-backup"
-READY = "READY"
-SWAPPED = ("meta", "data")
 
 
 def recover(root: str | os.PathLike, staging_name: str = STAGING, backup_name: str = BACKUP) -> str | None:
-    """Finish or undo a swap interrupted by a crash; returns what was done (or ``None``)."""
-    root = Path(root)
-    staging, backup = root / staging_name, root / backup_name
-    if not staging.exists() and not backup.exists():
-        return None
-    action = "cleaned"
-    if (staging / READY).exists():
-        for name in SWAPPED:
-            if (staging / name).exists():
-                backup.mkdir(exist_ok=True)
-                if (root / name).exists() and not (backup / name).exists():
-                    os.rename(root / name, backup / name)
-                elif (root / name).exists():
-                    shutil.rmtree(root / name)
-                os.rename(staging / name, root / name)
-        action = "completed"
-    else:
-        for name in SWAPPED:
-            if (backup / name).exists() and not (root / name).exists():
-                os.rename(backup / name, root / name)
-                action = "rolled back"
-    shutil.rmtree(staging, ignore_errors=True)
-    shutil.rmtree(backup, ignore_errors=True)
-    logger.warning("%s: an interrupted update (%s) was %s", root, staging_name, action)
-    return action
+    """Finish or undo a ``miga-tag`` swap interrupted by a kill (see :func:`lerobot_gvla.miga.swap.recover`)."""
+    return _recover(root, staging_name, backup_name, "miga-tag")
 
 
-def swap_in(root: Path, staging: Path, backup: Path, names: tuple[str, ...] = SWAPPED) -> None:
-    """Replace ``root/<name>`` by ``staging/<name>`` for each name, rolling back on an error.
-
-    ``staging`` must carry a READY marker once complete: :func:`recover` then finishes a swap that
-    a crash interrupted, and undoes one that had no complete staging folder.
-    """
-    shutil.rmtree(backup, ignore_errors=True)
-    backup.mkdir()
-    moved: list[str] = []
+def _already_tagged_so(root: Path, wanted: dict[str, Any]) -> bool:
+    """Whether every episode of the MiGA dataset at ``root`` already has the ``wanted`` fields."""
     try:
-        for name in names:
-            os.rename(root / name, backup / name)
-            moved.append(name)
-            os.rename(staging / name, root / name)
-    except BaseException:
-        for name in moved:  # roll back
-            if (root / name).exists() and (backup / name).exists():
-                shutil.rmtree(root / name)
-            if (backup / name).exists():
-                os.rename(backup / name, root / name)
-        shutil.rmtree(staging, ignore_errors=True)
-        shutil.rmtree(backup, ignore_errors=True)
-        raise
-    shutil.rmtree(staging, ignore_errors=True)
-    shutil.rmtree(backup, ignore_errors=True)
+        rows = read_episode_table(root)
+    except MigaFormatError:
+        return False
+    cols = {f: EPISODE_COLUMNS[f] for f in wanted}
+    return bool(rows) and all(r.get(cols[f]) == v for r in rows for f, v in wanted.items())
 
 
 def _stats_for(values_per_episode: list[np.ndarray]) -> list[dict[str, np.ndarray]]:
@@ -165,9 +139,9 @@ def tag_dataset(
     taxonomy = taxonomy or default_taxonomy()
     # --- checks, before any work ------------------------------------------------------------------
     info_path = root / "meta" / "info.json"
+    recovered = recover_all(root)  # before the root check: a kill may have parked meta/
     if not info_path.is_file():
         raise MigaFormatError(f"--root {root}: not a LeRobotDataset (meta/info.json missing)")
-    recover(root)
     try:
         taxonomy.platform(platform)
         gtype = taxonomy.type_of(gripper)
@@ -189,6 +163,25 @@ def tag_dataset(
     features: dict[str, dict] = info["features"]
     already = (root / MIGA_INFO_PATH).is_file()
     present = [k for k in (*GRIPPER_KEYS.values(), SUBSTEP_KEY) if k in features]
+    wanted = {
+        "platform": platform,
+        "instance": gripper,
+        "type": gtype,
+        "category": category,
+        "strategy": strategy,
+        "success": success,
+        "gripper_description": description,
+        **({"task_name": task_name} if task_name else {}),
+    }
+    if already and not retag and _already_tagged_so(root, wanted):  # e.g. a re-run after a kill
+        logger.warning(
+            "%s: already tagged with platform %s, gripper %s%s; nothing to do",
+            root,
+            platform,
+            gripper,
+            " (the interrupted run was completed)" if recovered else "",
+        )
+        return root
     if already and not retag:
         raise MigaFormatError(
             f"{root} is already a MiGA dataset; pass --retag=true to replace its gripper identity"
@@ -222,14 +215,14 @@ def tag_dataset(
     }
 
     staging, backup = root / STAGING, root / BACKUP
-    shutil.rmtree(staging, ignore_errors=True)
     try:
+        start_staging(staging)
         shutil.copytree(root / "meta", staging / "meta")
         per_episode: dict[str, dict[int, np.ndarray]] = {k: {} for k in (*values, SUBSTEP_KEY)}
         # data files
         for path in sorted((root / "data").glob("*/*.parquet")):
             rel = path.relative_to(root)
-            table = pq.read_table(path)
+            table = read_parquet(path)
             ep = table.column("episode_index").to_numpy()
             n = table.num_rows
             new_cols: dict[str, np.ndarray] = {k: np.full(n, v, dtype=np.int64) for k, v in values.items()}
@@ -258,7 +251,7 @@ def tag_dataset(
         ep_stats: list[dict[str, dict]] = []
         episode_meta: dict[int, dict[str, Any]] = {}
         for path in sorted((staging / "meta" / "episodes").glob("*/*.parquet")):
-            table = pq.read_table(path)
+            table = read_parquet(path)
             order = table.column("episode_index").to_pylist()
             tasks = table.column("tasks").to_pylist()
             for col in per_episode:
@@ -307,7 +300,7 @@ def tag_dataset(
         stats.update(aggregate_stats(ep_stats))
         write_stats(stats, staging)
         write_miga_info(staging, new)
-        (staging / READY).write_text("complete\n")
+        mark_ready(staging)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise

@@ -3,7 +3,12 @@
 Checks, in order (a failed structural check stops the checks that depend on it):
 
 1. LeRobot structure: ``meta/info.json`` (codebase v3.0), the episodes table (contiguous indices,
-   lengths, frame ranges), data rows per episode, video files present and as long as the episode.
+   lengths, frame ranges), data rows per episode, every numeric frame column finite (no NaN or
+   inf), video files present and as long as the episode. Every video is decoded (PyAV, frames
+   counted, no pixel conversion): it must decode to the end, and each frame LeRobotDataset will
+   ask for (the episode's ``from_timestamp`` plus the frame's ``timestamp``) must be there within
+   LeRobot's tolerance, with the episode's number of frames and the feature's size;
+   ``decode_videos=False`` (``miga-validate --quick``) skips the decoding.
 2. Features: state (8,) / action (7,) float32, the identity columns int64 (1,), every camera of
    ``meta/miga.json`` as an RGB feature and every depth camera as a LeRobot depth feature
    (``is_depth_map`` with a ``depth_unit``).
@@ -108,10 +113,22 @@ LEROBOT_TOOLS_HINT = (
 RESTORABLE_FIELDS = ("platform", "type", "instance", "gripper_description")
 
 
+#: LeRobotDataset's default ``tolerance_s``: how far a decoded frame may be from the asked timestamp
+VIDEO_TOLERANCE_S = 1e-4
+
+
 def validate_dataset(
-    root: str | os.PathLike, *, taxonomy: Taxonomy | None = None, check_data: bool = True
+    root: str | os.PathLike,
+    *,
+    taxonomy: Taxonomy | None = None,
+    check_data: bool = True,
+    decode_videos: bool = True,
 ) -> list[Problem]:
-    """All problems found in the dataset at ``root`` (an empty list means it is valid)."""
+    """All problems found in the dataset at ``root`` (an empty list means it is valid).
+
+    ``check_data=False`` reads no data file (metadata only); ``decode_videos=False`` keeps the
+    data checks but does not decode the videos.
+    """
     root = Path(root)
     rep = _Report()
     taxonomy = taxonomy or default_taxonomy()
@@ -151,7 +168,7 @@ def validate_dataset(
         frame_cols = _check_data(root, info, episodes, rep)
         if frame_cols is not None and vocab["vocabulary"] is not None:
             _check_frames(frame_cols, episodes, vocab, miga or {}, rep)
-        _check_videos(root, info, episodes, rep)
+        _check_videos(root, info, episodes, rep, frame_cols if decode_videos else None, decode_videos)
     _check_stats(root, info, episodes, frame_cols, rep)
     return rep.problems
 
@@ -476,6 +493,7 @@ def _check_data(root: Path, info: dict, episodes: list[dict], rep: _Report) -> d
         out = {k: v[order] for k, v in out.items()}
         if not np.array_equal(out["index"], np.arange(len(out["index"]))):
             rep.add("data", f"frame 'index' column is not 0..{len(out['index']) - 1} exactly once")
+    _check_finite(out, rep)
     ep = out.get("episode_index")
     if ep is not None:
         counts = (
@@ -492,6 +510,50 @@ def _check_data(root: Path, info: dict, episodes: list[dict], rep: _Report) -> d
                     f"{n} frames in the data but length {r.get('length')} in meta/episodes",
                 )
     return out
+
+
+def _check_finite(cols: dict[str, np.ndarray], rep: _Report) -> None:
+    """Every floating-point frame column holds finite values only."""
+    ep, fi = cols.get("episode_index"), cols.get("frame_index")
+    for key, values in cols.items():
+        if not np.issubdtype(values.dtype, np.floating) or values.size == 0:
+            continue
+        bad = ~np.isfinite(values.reshape(len(values), -1))
+        rows = np.nonzero(bad.any(axis=1))[0]
+        if not len(rows):
+            continue
+        i = int(rows[0])
+        where = (
+            f"data episode {int(ep[i])} frame {int(fi[i])}" if ep is not None and fi is not None else "data"
+        )
+        kinds = sorted({"NaN" if np.isnan(v) else "inf" for v in values.reshape(len(values), -1)[i][bad[i]]})
+        rep.add(
+            where,
+            f"{key!r} holds non-finite values ({'/'.join(kinds)} at dimension(s) "
+            f"{np.nonzero(bad[i])[0].tolist()}); {len(rows)} frame(s) in all have NaN or inf in {key!r}",
+            kind=f"finite {key}",
+        )
+
+
+def _decode_video(path: Path) -> tuple[np.ndarray, tuple[int, int] | None, str | None]:
+    """Decode every frame of ``path`` (no pixel conversion): sorted frame times in seconds, the
+    frame size (height, width) and the error that stopped decoding, if any."""
+    import av
+
+    times: list[float] = []
+    size = None
+    try:
+        with av.open(str(path)) as container:
+            stream = container.streams.video[0]
+            stream.thread_type = "AUTO"
+            base = stream.time_base
+            for frame in container.decode(stream):
+                if frame.pts is not None:
+                    times.append(float(frame.pts * base))
+                size = (frame.height, frame.width)
+    except Exception as err:  # av.error.FFmpegError and friends: the file is damaged
+        return np.sort(np.asarray(times)), size, " ".join(f"{type(err).__name__}: {err}".split())
+    return np.sort(np.asarray(times)), size, None
 
 
 def _check_frames(
@@ -566,13 +628,23 @@ def _check_frames(
             )
 
 
-def _check_videos(root: Path, info: dict, episodes: list[dict], rep: _Report) -> None:
+def _check_videos(
+    root: Path,
+    info: dict,
+    episodes: list[dict],
+    rep: _Report,
+    frame_cols: dict[str, np.ndarray] | None = None,
+    decode: bool = False,
+) -> None:
     features = info.get("features", {})
     fps = info.get("fps") or 1
     video_path = info.get("video_path")
+    ep_col = frame_cols.get("episode_index") if frame_cols else None
+    ts_col = frame_cols.get("timestamp") if frame_cols else None
     for key, ft in features.items():
         if ft.get("dtype") != "video":
             continue
+        by_file: dict[Path, list[dict]] = {}
         for r in episodes:
             e = r["episode_index"]
             c, f = r.get(f"videos/{key}/chunk_index"), r.get(f"videos/{key}/file_index")
@@ -596,6 +668,68 @@ def _check_videos(root: Path, info: dict, episodes: list[dict], rep: _Report) ->
                     f"{key!r} video covers {dur * fps:.1f} frames but the episode has {r.get('length')}",
                     kind=f"videodur {key}",
                 )
+            by_file.setdefault(path, []).append(r)
+        if not decode:
+            continue
+        for path, rows in by_file.items():
+            _check_decoded(root, path, key, ft, rows, fps, ep_col, ts_col, rep)
+
+
+def _check_decoded(
+    root: Path,
+    path: Path,
+    key: str,
+    ft: dict,
+    rows: list[dict],
+    fps: float,
+    ep_col: np.ndarray | None,
+    ts_col: np.ndarray | None,
+    rep: _Report,
+) -> None:
+    """The decoded frames of one video file against the episodes stored in it."""
+    rel = str(path.relative_to(root))
+    times, size, error = _decode_video(path)
+    if error is not None:
+        rep.add(rel, f"cannot be decoded past frame {len(times)} ({error})", kind=f"videodecode {key}")
+    shape = list(ft.get("shape", []))[:2]
+    if size is not None and len(shape) == 2 and list(size) != shape:
+        rep.add(rel, f"frames are {size[0]}x{size[1]} but {key!r} is declared {shape[0]}x{shape[1]}")
+    tol = VIDEO_TOLERANCE_S
+    for r in rows:
+        e, length = r["episode_index"], int(r.get("length") or 0)
+        start, stop = r.get(f"videos/{key}/from_timestamp"), r.get(f"videos/{key}/to_timestamp")
+        if start is None or stop is None or length == 0:
+            continue
+        if ep_col is not None and ts_col is not None and len(ep_col) == len(ts_col):
+            ts = ts_col[ep_col == e].astype(np.float64).reshape(-1)
+        else:
+            ts = np.arange(length) / fps
+        wanted = float(start) + ts
+        where = f"meta/episodes episode {e}"
+        if len(times):
+            j = np.searchsorted(times, wanted)
+            lo, hi = np.clip(j - 1, 0, len(times) - 1), np.clip(j, 0, len(times) - 1)
+            nearest = np.minimum(np.abs(times[lo] - wanted), np.abs(times[hi] - wanted))
+            missing = np.nonzero(nearest > tol)[0]
+        else:
+            missing = np.arange(len(wanted))
+        if len(missing):
+            rep.add(
+                where,
+                f"{key!r}: {rel} has no frame within {tol:g} s of {len(missing)} of the episode's "
+                f"{len(wanted)} frame timestamps (the first at {wanted[missing[0]]:.4f} s); LeRobotDataset "
+                "would raise FrameTimestampError",
+                kind=f"videots {key}",
+            )
+            continue
+        inside = int(np.count_nonzero((times >= float(start) - tol) & (times < float(stop) - tol)))
+        if inside != length:
+            rep.add(
+                where,
+                f"{key!r}: {rel} holds {inside} frames in [{float(start):.4f}, {float(stop):.4f}) s but the "
+                f"episode has {length}",
+                kind=f"videocount {key}",
+            )
 
 
 def _stat_array(v: Any) -> np.ndarray | None:

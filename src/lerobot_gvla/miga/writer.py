@@ -11,10 +11,13 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import glob
 import logging
 import os
 import queue
+import re
 import shutil
+import socket
 import tempfile
 import threading
 import uuid
@@ -74,10 +77,16 @@ def resolve_vcodec(vcodec: str | None, image_size: int | tuple[int, int] | None 
     """The RGB codec the writer uses for ``vcodec`` (``None``: :data:`DEFAULT_VCODEC`).
 
     libx264 needs even frame sizes (4:2:0 chroma): odd sizes fall back to AV1 when no codec was
-    asked for, and are an error when h264 was.
+    asked for, and are an error when h264 was. A name LeRobot does not know is an error listing
+    the valid ones.
     """
+    from lerobot.configs import VALID_VIDEO_CODECS
+
     asked = vcodec not in (None, "")
     name = RGB_CODEC_ALIASES.get(vcodec, vcodec) if asked else DEFAULT_VCODEC
+    if name not in VALID_VIDEO_CODECS:
+        valid = [*RGB_CODECS, *sorted(set(VALID_VIDEO_CODECS) - set(RGB_CODECS)), *RGB_CODEC_ALIASES]
+        raise MigaFormatError(f"--vcodec {vcodec!r} is not a known video codec; valid: {', '.join(valid)}")
     if name == "h264" and image_size is not None:
         h, w = (image_size, image_size) if isinstance(image_size, int) else tuple(image_size)
         if h % 2 or w % 2:
@@ -456,7 +465,59 @@ def _skip_noop_image_embedding():
 
 
 def staging_path(root: Path, tag: str = "writing") -> Path:
-    return root.parent / f".{root.name}.{tag}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+    """A hidden sibling of ``root`` to build it in: ``.<name>.<tag>-<pid>-<random>-<host>``.
+
+    The process id and host in the name let :func:`clean_stale_staging` tell the leftovers of a
+    killed run from the folder of a run still going.
+    """
+    host = re.sub(r"[^A-Za-z0-9_.]", "_", socket.gethostname())
+    return root.parent / f".{root.name}.{tag}-{os.getpid()}-{uuid.uuid4().hex[:8]}-{host}"
+
+
+_STAGING_RE = re.compile(r"^-(?P<pid>\d+)-[0-9a-f]{8}(?:-(?P<host>.+))?$")
+
+
+def clean_stale_staging(root: Path, tags: Sequence[str]) -> list[Path]:
+    """Remove the :func:`staging_path` folders of ``root`` left by killed runs; returns them.
+
+    A folder whose process still runs on this host, or that was made on another host, is kept.
+    """
+    from lerobot_gvla.miga.swap import pid_alive
+
+    root = Path(root)
+    removed = []
+    if not root.parent.is_dir():
+        return removed
+    here = re.sub(r"[^A-Za-z0-9_.]", "_", socket.gethostname())
+    for tag in tags:
+        prefix = f".{root.name}.{tag}"
+        for path in root.parent.glob(f"{glob.escape(prefix)}-*"):
+            m = _STAGING_RE.match(path.name[len(prefix) :])
+            if m is None:
+                continue
+            host = m.group("host")
+            if host is not None and host != here:
+                logger.warning("kept %s: it belongs to a run on host %s", path, host)
+                continue
+            if pid_alive(int(m.group("pid"))):
+                continue
+            shutil.rmtree(path, ignore_errors=True)
+            logger.warning("removed %s, left by an interrupted run", path.name)
+            removed.append(path)
+    return removed
+
+
+def ensure_writable_parent(root: Path, flag: str = "--root") -> None:
+    """Fail early, naming the folder, when ``root`` cannot be created in its parent folder."""
+    parent = Path(root).absolute().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        probe = Path(tempfile.mkdtemp(prefix=f".{Path(root).name}.probe-", dir=parent))
+        probe.rmdir()
+    except OSError as err:
+        raise MigaFormatError(
+            f"{flag} {root}: cannot write into {parent} ({err.strerror or err}); choose a writable folder"
+        ) from None
 
 
 class MigaDatasetWriter:
@@ -547,6 +608,8 @@ class MigaDatasetWriter:
         # a whole episode; MiGA's blocks instead, so a short queue bounds the memory
         self._lerobot_streaming = self.streaming_encoding and streaming_encoder == "lerobot"
         dataset_class = _dataset_class(streaming_encoder)
+        if staging is None:
+            clean_stale_staging(self.root, ("writing",))
         self._staging = Path(staging) if staging is not None else staging_path(self.root)
         self._staging.parent.mkdir(parents=True, exist_ok=True)
         self.ds = dataset_class.create(

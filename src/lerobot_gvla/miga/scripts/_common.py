@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import errno
 import logging
 import os
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from typing import TypeVar
@@ -34,18 +36,73 @@ def quiet_codecs() -> None:
         pass
 
 
+def _one_line(err: BaseException) -> str:
+    return " ".join(str(err).split())
+
+
+def _os_error_line(err: OSError) -> str:
+    """One line for a file-system error: what could not be done, and to which folder."""
+    name = err.filename or ""
+    what = err.strerror or _one_line(err)
+    if isinstance(err, PermissionError) or err.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
+        folder = os.path.dirname(os.path.abspath(name)) if name else "the output folder"
+        return f"cannot write {name} ({what}); make {folder} writable or choose another folder"
+    if err.errno in (errno.ENOSPC, errno.EDQUOT):
+        return f"no space left writing {name or 'the output'} ({what}); free some space and re-run"
+    return f"{name}: {what}" if name else what
+
+
+def _quiet_broken_pipe() -> int:
+    """The reader of stdout went away (``miga-info | head``): stop, without a traceback."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # the interpreter's final flush must not fail again
+    except (OSError, ValueError):
+        pass
+    return 128 + signal.SIGPIPE
+
+
 def run[T](
     config_class: type[T], body: Callable[[T], int | None], argv: Sequence[str] | None, prog: str
 ) -> int:
-    """Parse ``argv`` into ``config_class`` and run ``body``; input errors exit 2 with one clear line."""
+    """Parse ``argv`` into ``config_class`` and run ``body``.
+
+    Exit codes: what ``body`` returns (0 ok, 1 problems found), 2 for unusable input with one clear
+    line on stderr (a bad flag value, a bad ``MIGA_TAXONOMY_PATH``, a folder that cannot be
+    written, an unreadable file), 141 when the reader of stdout closed it early.
+    """
+    from miga_taxonomy import TaxonomyError, default_taxonomy
+    from miga_taxonomy.registry import ENV_VAR
+
     logging.basicConfig(
         level=os.environ.get("MIGA_LOG_LEVEL", "WARNING"), format="%(levelname)s %(name)s: %(message)s"
     )
     quiet_codecs()
     cfg = draccus.parse(config_class, args=list(sys.argv[1:] if argv is None else argv), prog=prog)
     try:
+        try:
+            default_taxonomy()  # a bad MIGA_TAXONOMY_PATH is unusable input for every tool
+        except TaxonomyError as err:
+            value, line = os.environ.get(ENV_VAR) or "", _one_line(err)
+            named = line if value and value in line else f"{value!r}: {line}"
+            print(f"{prog}: error: {ENV_VAR} {named}", file=sys.stderr)
+            return 2
         code = body(cfg)
-    except MigaFormatError as err:
-        print(f"{prog}: error: {err}", file=sys.stderr)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
+    except (MigaFormatError, TaxonomyError) as err:
+        logging.getLogger(prog).debug("details", exc_info=True)
+        print(f"{prog}: error: {_one_line(err)}", file=sys.stderr)
         return 2
+    except OSError as err:
+        logging.getLogger(prog).debug("details", exc_info=True)
+        print(f"{prog}: error: {_os_error_line(err)}", file=sys.stderr)
+        return 2
+    except Exception as err:
+        if type(err).__module__.startswith("pyarrow"):  # an unreadable parquet file, not named by pyarrow
+            logging.getLogger(prog).debug("details", exc_info=True)
+            print(f"{prog}: error: unreadable parquet file ({_one_line(err)})", file=sys.stderr)
+            return 2
+        raise
     return int(code or 0)

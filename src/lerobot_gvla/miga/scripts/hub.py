@@ -1,4 +1,8 @@
-"""``python -m lerobot_gvla.miga.scripts.hub --action=push|pull --repo_id=<hub id or folder> --root=...``."""
+"""``miga-hub --action=push|pull --repo_id=<hub id or folder> --root=...``.
+
+``push`` validates the dataset first (as ``miga-validate``) and refuses an invalid one, exit 1,
+before any network call; ``--force=true`` pushes it anyway.
+"""
 
 from __future__ import annotations
 
@@ -19,18 +23,29 @@ class HubConfig:
     root: Path | None = None
     private: bool | None = None
     revision: str | None = None
+    # push a dataset that miga-validate rejects (by default it is refused, exit 1)
+    force: bool = False
 
 
 def _body(cfg: HubConfig) -> int:
-    from lerobot_gvla.miga.hub import pull_dataset, push_dataset
+    from lerobot_gvla.miga.hub import InvalidDatasetError, pull_dataset, push_dataset
     from lerobot_gvla.miga.schema import MigaFormatError
 
     if cfg.root is None or not cfg.repo_id:
         raise MigaFormatError("--repo_id and --root are required")
     if cfg.action == "push":
-        print(
-            f"pushed {cfg.root} to {push_dataset(cfg.root, cfg.repo_id, private=cfg.private, branch=cfg.revision)}"
-        )
+        try:
+            where = push_dataset(
+                cfg.root, cfg.repo_id, private=cfg.private, branch=cfg.revision, force=cfg.force
+            )
+        except InvalidDatasetError as err:
+            print(
+                f"refusing to push {err.root}: {len(err.problems)} problem(s) (pass --force=true to push anyway)"
+            )
+            for p in err.problems:
+                print(f"  - {p}")
+            return 1
+        print(f"pushed {cfg.root} to {where}")
     elif cfg.action == "pull":
         print(f"pulled {cfg.repo_id} into {pull_dataset(cfg.repo_id, cfg.root, revision=cfg.revision)}")
     else:

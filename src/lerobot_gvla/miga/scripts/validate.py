@@ -1,4 +1,10 @@
-"""``miga-validate --repo_id=... --root=...``: every format problem, with where it is; exit 1 on any."""
+"""``miga-validate --repo_id=... --root=... [--quick=true]``: every format problem, with where it is.
+
+Exit 0 when valid, 1 when problems were found (each listed with where it is), 2 on unusable input
+(no dataset at the folder, a bad ``MIGA_TAXONOMY_PATH``). Every video is decoded unless
+``--quick=true``. An in-place update a kill interrupted (``miga-tag``, ``miga-repair``) is completed
+or undone first.
+"""
 
 from __future__ import annotations
 
@@ -16,8 +22,10 @@ class ValidateConfig:
     repo_id: str = ""
     # dataset folder (default: $HF_LEROBOT_HOME/<repo_id>, pulled from the hub id or folder repo_id if absent)
     root: Path | None = None
-    # also read every data file (frame indices, sub-steps, statistics against the data)
+    # also read every data file (frame indices, sub-steps, finite values, statistics against the data)
     check_data: bool = True
+    # skip decoding the videos (frame counts and timestamps are then checked from the metadata only)
+    quick: bool = False
 
 
 def _body(cfg: ValidateConfig) -> int:
@@ -25,7 +33,7 @@ def _body(cfg: ValidateConfig) -> int:
     from lerobot_gvla.miga.validate import validate_dataset
 
     root = resolve_root(cfg.repo_id, cfg.root)
-    problems = validate_dataset(root, check_data=cfg.check_data)
+    problems = validate_dataset(root, check_data=cfg.check_data, decode_videos=not cfg.quick)
     if problems:
         print(f"{root}: {len(problems)} problem(s)")
         for p in problems:
