@@ -23,12 +23,13 @@ from lerobot.optim import AdamWConfig, CosineDecayWithWarmupSchedulerConfig
 from lerobot.policies.rtc.configuration_rtc import RTCConfig
 from lerobot.utils.constants import ACTION, OBS_IMAGES, OBS_STATE
 
-from miga_taxonomy import OBS_GRIPPER_PREFIX
+from miga_taxonomy import OBS_GRIPPER_PREFIX, default_taxonomy
 
 from .vocabulary import (
     GripperVocabularyError,  # noqa: F401  (re-exported: its historical home)
     adapt_instance_specs,
     check_fixed_gripper_keys,
+    check_fixed_gripper_type,
     resolve_vocabulary,
 )
 
@@ -171,6 +172,9 @@ class GVLAConfig(PreTrainedConfig):
     train_expert_only: bool = False
     # Mask padded time steps of the action chunk (past an episode's end) out of the action loss.
     mask_action_padding: bool = True
+    # Training: the dataset decodes only the video streams the policy reads (no depth, no camera
+    # outside its inputs); true decodes every stream (lerobot_gvla.dataset_streams).
+    decode_unused_streams: bool = False
 
     optimizer_lr: float = 2.5e-5
     optimizer_betas: tuple[float, float] = (0.9, 0.95)
@@ -233,6 +237,10 @@ class GVLAConfig(PreTrainedConfig):
     dataset_gripper_vocabulary: dict[str, list[str]] | None = None
     # Gripper used when a batch carries none (a real robot): {"platform", "type", "instance"} names.
     fixed_gripper: dict[str, str] | None = None
+    # The grippers this checkpoint was trained on: the {"platform", "type", "instance"} names of the
+    # training datasets' frames (those of an `init_from` source included), recorded at training
+    # time. Evaluation warns about any other gripper. None: not recorded (an older checkpoint).
+    trained_grippers: list[dict[str, str]] | None = None
 
     # --- adaptation -------------------------------------------------------------------------------------
     # Gripper instances to adapt to ("name", its type from the taxonomy or the dataset, or
@@ -301,6 +309,12 @@ class GVLAConfig(PreTrainedConfig):
             }
         if self.fixed_gripper is not None:
             check_fixed_gripper_keys(self.fixed_gripper)
+            types = self.gripper_instance_types
+            if types is None and self.fixed_gripper["instance"] in default_taxonomy().gripper_instances:
+                types = {
+                    self.fixed_gripper["instance"]: default_taxonomy().type_of(self.fixed_gripper["instance"])
+                }
+            check_fixed_gripper_type(self.fixed_gripper, types)
 
     def _check_choice(self, name: str, valid: tuple[str, ...]) -> None:
         if getattr(self, name) not in valid:
@@ -330,6 +344,8 @@ class GVLAConfig(PreTrainedConfig):
                 if name == "image_resolution" and value is not None:
                     value = tuple(value)
                 setattr(self, name, value)
+        if saved.get("trained_grippers") is not None:  # what the source was trained on stays "seen"
+            self.trained_grippers = [dict(g) for g in saved["trained_grippers"]]
         if self.n_action_steps > self.chunk_size:
             self.n_action_steps = min(saved.get("n_action_steps", self.chunk_size), self.chunk_size)
         self.init_from_applied = True

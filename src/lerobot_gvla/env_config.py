@@ -28,11 +28,17 @@ from lerobot.utils.constants import ACTION, OBS_IMAGES, OBS_STATE
 
 from miga_taxonomy import ENV_GRIPPER_KEY, GRIPPER_KEYS, GRIPPER_LEVELS, TaxonomyError, default_taxonomy
 
+from .benchmark.envs import BenchmarkSeeds, make_lazy_vector_env
+from .benchmark.protocol import cell_name
 from .vocabulary import DECLARED_VOCABULARY_KEY, GripperVocabularyError, check_vocabulary_layout
 
 CATEGORY_SELECTORS = ("flat", "stacked", "constrained", "semantic")
 #: the flat observation keys of the wrapped env ("gripper.<level>"), before LeRobot's "observation." prefix
 FLAT_GRIPPER_KEYS = {level: GRIPPER_KEYS[level].removeprefix("observation.") for level in GRIPPER_LEVELS}
+
+
+class MigaEnvConfigError(ValueError):
+    """An ``--env.*`` selection of the ``miga`` env that cannot be evaluated (the message lists what can)."""
 
 
 class FlattenGripperObservation(gym.ObservationWrapper):
@@ -96,14 +102,39 @@ class MigaGripperIdsStep(ProcessorStep):
         return features
 
 
-def _make_env(gym_id: str, kwargs: dict, max_episode_steps: int | None):
-    """Top-level (picklable) factory for one env of a vector env."""
+def _make_env(
+    gym_id: str,
+    kwargs: dict,
+    max_episode_steps: int | None,
+    seed_cell: str | None = None,
+    vocabulary: dict[str, list[str]] | None = None,
+):
+    """Top-level (picklable) factory for one env of a vector env.
+
+    ``seed_cell``: reset seeds go through the benchmark protocol of that cell (:class:`BenchmarkSeeds`).
+    ``vocabulary``: the gripper vocabulary the env must declare (checked when the env is built).
+    """
 
     def _factory() -> gym.Env:
         import miga_envs  # noqa: F401  (registers the miga/* ids)
 
         extra = {"max_episode_steps": max_episode_steps} if max_episode_steps else {}
-        return FlattenGripperObservation(gym.make(gym_id, disable_env_checker=True, **kwargs, **extra))
+        env = gym.make(gym_id, disable_env_checker=True, **kwargs, **extra)
+        if vocabulary is not None:
+            where = f"{gym_id} ({kwargs.get('platform')}, {kwargs.get('gripper')})"
+            declared = check_vocabulary_layout(
+                env.unwrapped.gripper_vocabulary, f"{where}: gripper_vocabulary"
+            )
+            if declared != vocabulary:
+                env.close()
+                raise GripperVocabularyError(
+                    f"{where}: its env declares the gripper vocabulary {declared}, unlike the other cells' "
+                    f"{vocabulary}; one evaluation needs one vocabulary (check MIGA_TAXONOMY_PATH is the "
+                    "same for every env)"
+                )
+        if seed_cell is not None:
+            env = BenchmarkSeeds(env, seed_cell)
+        return FlattenGripperObservation(env)
 
     return _factory
 
@@ -117,29 +148,46 @@ class MigaEnvConfig(EnvConfig):
     benchmark task) or a task name (``FlatBoxEdge``) / gymnasium id (``miga/FlatBoxEdge-v0``).
     ``grippers`` / ``platforms``: the gripper instances and arms to evaluate (each cell must be
     supported by the task; unsupported (task, gripper) pairs of a category are skipped).
+    ``fps``: the simulator's control rate (20 control steps per second).
+    ``obs_type``: ``rgb`` (front and wrist cameras plus state) or ``state``; ``rgbd`` is refused
+    (lerobot-eval's observation path keeps only the ``pixels`` cameras, so depth would reach no policy).
+    ``benchmark_seeds``: reset each episode with the benchmark protocol's seed of its cell (seeds
+    disjoint from every seed miga-generate uses; see :mod:`lerobot_gvla.benchmark.protocol`);
+    false passes lerobot-eval's seeds through unchanged.
+    Envs are created lazily: no env exists (and no worker process runs) until lerobot-eval first
+    uses a cell, and each cell's envs are closed before the next starts.
     """
 
     task: str = "all"
     grippers: list[str] = field(default_factory=lambda: ["franka_hand"])
     platforms: list[str] = field(default_factory=lambda: ["franka_panda"])
-    fps: int = 10
+    fps: int = 20
     image_size: int = 128
     obs_type: str = "rgb"
     render_mode: str = "rgb_array"
     episode_length: int | None = None
+    benchmark_seeds: bool = True
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.obs_type not in ("rgb", "rgbd", "state"):
-            raise ValueError(f"--env.obs_type must be one of rgb, rgbd, state; got {self.obs_type!r}")
+            raise MigaEnvConfigError(f"--env.obs_type must be one of rgb, rgbd, state; got {self.obs_type!r}")
+        if self.obs_type == "rgbd":
+            raise MigaEnvConfigError(
+                "--env.obs_type=rgbd is not supported by lerobot-eval: its observation path "
+                "(lerobot.envs.utils.preprocess_observation) keeps only the 'pixels' cameras, so depth "
+                "would silently reach no policy; use --env.obs_type=rgb (front and wrist cameras + state) "
+                "or --env.obs_type=state (MiGA datasets keep depth as observation.images.<camera>_depth)"
+            )
         tax = default_taxonomy()
         for name in self.grippers:
             tax.instance(name)  # raises a TaxonomyError that lists the known instances
         for name in self.platforms:
             tax.platform(name)
         if not self.grippers or not self.platforms:
-            raise ValueError("--env.grippers and --env.platforms must each name at least one entry")
+            raise MigaEnvConfigError("--env.grippers and --env.platforms must each name at least one entry")
+        self.cells()  # an unknown task or an unsupported (task, gripper) pair: refused before any work
         size = self.image_size
         self.features = {ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(7,))}
         self.features_map = {ACTION: ACTION, "agent_pos": OBS_STATE}
@@ -174,7 +222,7 @@ class MigaEnvConfig(EnvConfig):
             chosen = [t for t in tasks if self.task in (t["name"], t["id"])]
         if not chosen:
             names = ", ".join(t["name"] for t in tasks)
-            raise ValueError(
+            raise MigaEnvConfigError(
                 f"--env.task={self.task!r} selects no task; valid: all, {', '.join(CATEGORY_SELECTORS)} "
                 f"or a task name ({names})"
             )
@@ -198,7 +246,7 @@ class MigaEnvConfig(EnvConfig):
                     continue
                 cells.extend((task, platform, gripper) for platform in self.platforms)
         if not cells:
-            raise ValueError(
+            raise MigaEnvConfigError(
                 f"no (task, gripper) pair of --env.task={self.task!r} supports grippers {self.grippers}"
             )
         return cells
@@ -234,18 +282,29 @@ class MigaEnvConfig(EnvConfig):
     def create_envs(
         self, n_envs: int, use_async_envs: bool = False
     ) -> dict[str, dict[int, gym.vector.VectorEnv]]:
-        env_cls = gym.vector.AsyncVectorEnv if (use_async_envs and n_envs > 1) else gym.vector.SyncVectorEnv
-        extra: dict[str, Any] = {"context": "forkserver"} if env_cls is gym.vector.AsyncVectorEnv else {}
+        """One lazy vector env of ``n_envs`` envs per cell (LeRobot's lazy vector env).
+
+        Nothing is simulated and no worker process starts here: each cell's envs are built when
+        lerobot-eval first resets them (worker processes with ``use_async_envs`` and ``n_envs > 1``,
+        in-process envs otherwise) and lerobot-eval closes them before the next cell. The spaces
+        are read from one env per task, built and closed in this process.
+        """
+        use_async = bool(use_async_envs and n_envs > 1)
+        vocab = self.gripper_vocabulary()
+        spaces: dict[str, tuple] = {}
         out: dict[str, dict[int, gym.vector.VectorEnv]] = {}
         for task, platform, gripper in self.cells():
+            group = cell_name(task["name"], platform, gripper)
             kwargs = {**self.gym_kwargs, "platform": platform, "gripper": gripper}
-            factory = _make_env(task["id"], kwargs, self.episode_length)
-            group = f"{task['name']}__{platform}__{gripper}"
-            vec = env_cls(
-                [factory for _ in range(n_envs)], autoreset_mode=gym.vector.AutoresetMode.SAME_STEP, **extra
+            factory = _make_env(
+                task["id"],
+                kwargs,
+                self.episode_length,
+                seed_cell=group if self.benchmark_seeds else None,
+                vocabulary=vocab,
             )
-            for vocab in vec.get_attr("gripper_vocabulary"):
-                self._record_vocabulary(vocab, group)
+            vec = make_lazy_vector_env([factory] * n_envs, use_async, spaces.get(task["name"]))
+            spaces.setdefault(task["name"], (vec.observation_space, vec.action_space, vec.metadata))
             out[group] = {0: vec}
         return out
 

@@ -48,6 +48,7 @@ from .moa import DualMoA, load_balance_loss
 from .vocabulary import (
     GripperVocabularyError,
     adaptation_sources,
+    check_checkpoint_files,
     check_checkpoint_fits,
     check_ids_in_range,
     fixed_gripper_ids,
@@ -82,6 +83,10 @@ class GVLAPolicy(PreTrainedPolicy):
             dataset_meta = getattr(config, "_runtime_dataset_meta", None)
         config.validate_features()
         config.resolve_vocabulary(dataset_meta)
+        if dataset_meta is not None and not config.decode_unused_streams and hasattr(dataset_meta, "video_keys"):
+            from .dataset_streams import skip_unused_streams
+
+            skip_unused_streams(dataset_meta, config.image_features)  # no depth decoding for training
         self.config = config
         self.backbone_config = config.backbone_config()
         self.rtc_processor = RTCProcessor(config.rtc_config) if config.rtc_config is not None else None
@@ -216,6 +221,8 @@ class GVLAPolicy(PreTrainedPolicy):
         if config is None:
             config = PreTrainedConfig.from_pretrained(pretrained_name_or_path, **kwargs)
         dataset_meta = kwargs.get("dataset_meta")
+        if Path(pretrained_name_or_path).is_dir():
+            check_checkpoint_files(config, Path(pretrained_name_or_path))
         check_checkpoint_fits(config, dataset_meta)
         stats = kwargs.get("dataset_stats")
         if stats is not None:
@@ -275,7 +282,7 @@ class GVLAPolicy(PreTrainedPolicy):
         if len(missing) == len(GRIPPER_LEVELS) and self.config.fixed_gripper is not None:
             # no gripper in the batch (a real robot): the fixed gripper of the config
             bsize = batch[OBS_STATE].shape[0]
-            fixed = fixed_gripper_ids(self.config.fixed_gripper, vocab)
+            fixed = fixed_gripper_ids(self.config.fixed_gripper, vocab, self.config.gripper_instance_types)
             return GripperIds(**{lv: torch.full((bsize,), fixed[lv], device=device) for lv in GRIPPER_LEVELS})
         if missing:
             raise GripperVocabularyError(

@@ -208,6 +208,8 @@ class GVLAGripperProcessorStep(ProcessorStep):
     language_descriptions: dict[str, dict[str, str]] | None = None
     language_fallback: dict[str, str] | None = None
     task_key: str = "task"
+    instance_types: dict[str, str] | None = None
+    trained_grippers: list[dict[str, str]] | None = None
 
     def __post_init__(self):
         if self.model_vocabulary is None:
@@ -221,11 +223,30 @@ class GVLAGripperProcessorStep(ProcessorStep):
             if vocab is not None:
                 check_vocabulary_layout(vocab, what)
         self._fixed = (
-            fixed_gripper_ids(self.fixed_gripper, self.model_vocabulary)
+            fixed_gripper_ids(self.fixed_gripper, self.model_vocabulary, self.instance_types)
             if self.fixed_gripper is not None
             else None
         )
         self._warned: set[tuple[str, str]] = set()
+        types = self.model_vocabulary["type"]
+        # instance index -> index of its type (-1: type unknown), to check every (type, instance) pair
+        self._instance_type = (
+            torch.tensor(
+                [
+                    types.index(self.instance_types[n]) if self.instance_types.get(n) in types else -1
+                    for n in self.model_vocabulary["instance"]
+                ],
+                dtype=torch.long,
+            )
+            if self.instance_types
+            else None
+        )
+        self._trained = (
+            {tuple(g[level] for level in GRIPPER_LEVELS) for g in self.trained_grippers}
+            if self.trained_grippers is not None
+            else None
+        )
+        self._checked: set[tuple[int, int, int]] = set()
 
     def __call__(self, transition: EnvTransition) -> EnvTransition:
         transition = transition.copy()
@@ -237,6 +258,9 @@ class GVLAGripperProcessorStep(ProcessorStep):
             for level in GRIPPER_LEVELS:
                 key = GRIPPER_KEYS[level]
                 observation[key] = self._map(origin, vocab, tables, level, observation[key])
+            self._check_types(observation)
+            if origin != "dataset":  # a dataset batch comes from the data the checkpoint trains on
+                self._check_seen(observation)
         elif any(present):
             missing = [GRIPPER_KEYS[lv] for lv, p in zip(GRIPPER_LEVELS, present, strict=True) if not p]
             raise GripperVocabularyError(
@@ -312,6 +336,35 @@ class GVLAGripperProcessorStep(ProcessorStep):
             )
         return mapped
 
+    def _check_types(self, observation: dict) -> None:
+        """Every (type, instance) pair must agree with the instance's type in the model vocabulary."""
+        if self._instance_type is None:
+            return
+        inst = observation[GRIPPER_KEYS["instance"]]
+        gtype = observation[GRIPPER_KEYS["type"]]
+        expected = self._instance_type.to(inst.device)[inst]
+        bad = (expected >= 0) & (expected != gtype)
+        if bad.any():
+            j = int(bad.nonzero()[0, 0])
+            vocab = self.model_vocabulary
+            name = vocab["instance"][int(inst[j])]
+            raise GripperVocabularyError(
+                f"the batch gives gripper instance {name!r} the type {vocab['type'][int(gtype[j])]!r}, but it is a "
+                f"{vocab['type'][int(expected[j])]!r} gripper (its type in the checkpoint's vocabulary)"
+            )
+
+    def _check_seen(self, observation: dict) -> None:
+        """Warn once per gripper the checkpoint was never trained on (``trained_grippers``)."""
+        if self._trained is None:
+            return
+        keys = [GRIPPER_KEYS[level] for level in GRIPPER_LEVELS]
+        rows = torch.stack([observation[k].reshape(-1) for k in keys], dim=1).tolist()
+        for row in {tuple(r) for r in rows} - self._checked:
+            self._checked.add(row)
+            names = tuple(self.model_vocabulary[lv][i] for lv, i in zip(GRIPPER_LEVELS, row, strict=True))
+            if names not in self._trained:
+                logger.warning("GVLA: %s", unseen_gripper_message(names, self._trained))
+
     def description(self, task: str, instance: str) -> str:
         """The gripper-specific text the ``language`` baseline puts in front of ``task``."""
         table = (self.language_descriptions or {}).get(instance) or {}
@@ -356,12 +409,40 @@ class GVLAGripperProcessorStep(ProcessorStep):
             "language_descriptions": self.language_descriptions,
             "language_fallback": self.language_fallback,
             "task_key": self.task_key,
+            "instance_types": self.instance_types,
+            "trained_grippers": self.trained_grippers,
         }
 
     def transform_features(
         self, features: dict[PipelineFeatureType, dict[str, PolicyFeature]]
     ) -> dict[PipelineFeatureType, dict[str, PolicyFeature]]:
         return features
+
+
+def unseen_gripper_message(names: tuple[str, str, str], trained: set[tuple[str, str, str]]) -> str:
+    """What is unseen about the (platform, type, instance) ``names`` and what the policy will use."""
+    platform, gtype, instance = names
+    seen = {level: {t[i] for t in trained} for i, level in enumerate(GRIPPER_LEVELS)}
+    same_type = sorted({t[2] for t in trained if t[1] == gtype})
+    parts = []
+    if instance not in seen["instance"]:
+        if gtype in seen["type"]:
+            uses = (
+                f"it uses its type's prompt P(g) and the {gtype!r} adapter pool, trained on {same_type}; its "
+                f"instance prompt P(u) is untrained (to adapt: --policy.init_from=<checkpoint> "
+                f"--policy.adapt_instances=[{instance}])"
+            )
+        else:
+            uses = f"its type {gtype!r} was never trained either: its P(g), P(u) and {gtype!r} adapter pool are untrained"
+        parts.append(f"gripper instance {instance!r} (type {gtype!r}); {uses}")
+    if platform not in seen["platform"]:
+        parts.append(f"platform {platform!r}: its prompt P(r) and platform adapter pool are untrained")
+    if not parts:
+        parts.append(
+            f"the pair (platform {platform!r}, instance {instance!r}), though it trained on each of them apart: "
+            "it uses their trained prompts and adapter pools"
+        )
+    return "this checkpoint was never trained on " + "; nor on ".join(parts)
 
 
 def _normalized_keys(config) -> set[str]:
@@ -448,6 +529,8 @@ def make_gvla_pre_post_processors(
         if language and dataset_meta
         else None,
         language_fallback=language_fallback(config) if language else None,
+        instance_types=config.gripper_instance_types,
+        trained_grippers=config.trained_grippers,
     )
     tokenizer = GVLATokenizerProcessorStep(
         tokenizer_name=config.resolved_tokenizer_name,

@@ -202,8 +202,13 @@ def check_ids_in_range(key: str, idx: torch.Tensor, names: Sequence[str], origin
         )
 
 
-def check_known(source: Mapping[str, Sequence[str]], target: Mapping[str, Sequence[str]], what: str) -> None:
-    """Every name of ``source`` must be in ``target``; else a clear error listing the known names."""
+def check_known(
+    source: Mapping[str, Sequence[str]],
+    target: Mapping[str, Sequence[str]],
+    what: str,
+    origin: str = "the checkpoint's vocabulary",
+) -> None:
+    """Every name of ``source`` must be in ``target`` (``origin``); else an error listing the known names."""
     for level in GRIPPER_LEVELS:
         unknown = [n for n in source.get(level, []) if n not in target[level]]
         if unknown:
@@ -214,7 +219,7 @@ def check_known(source: Mapping[str, Sequence[str]], target: Mapping[str, Sequen
                 else ""
             )
             raise GripperVocabularyError(
-                f"{what} uses {level} name(s) {unknown} that the checkpoint does not know; known "
+                f"{what} uses {level} name(s) {unknown} that are not in {origin}; known "
                 f"{level}s: {', '.join(target[level])}.{hint}"
             )
 
@@ -228,18 +233,46 @@ def check_fixed_gripper_keys(fixed: Any) -> None:
         )
 
 
-def fixed_gripper_ids(fixed: Mapping[str, str], vocab: Mapping[str, Sequence[str]]) -> dict[str, int]:
-    """The checkpoint indices of a ``fixed_gripper`` spec ({"platform", "type", "instance"} names)."""
+def vocabulary_origin(config: GVLAConfig) -> str:
+    """Whose gripper vocabulary ``config`` holds, for messages: a checkpoint's or a fresh run's."""
+    if config.init_from:
+        return f"the vocabulary of checkpoint {config.init_from}"
+    if config.pretrained_path:
+        return f"the vocabulary of checkpoint {config.pretrained_path}"
+    return "this run's gripper vocabulary (the gripper taxonomy, MIGA_TAXONOMY_PATH files included, and the dataset's names)"
+
+
+def check_fixed_gripper_type(fixed: Mapping[str, str], instance_types: Mapping[str, str] | None) -> None:
+    """A ``fixed_gripper`` whose type contradicts its instance's type is an error naming both."""
+    known = (instance_types or {}).get(fixed["instance"])
+    if known is not None and known != fixed["type"]:
+        raise GripperVocabularyError(
+            f"fixed_gripper: instance {fixed['instance']!r} is a {known!r} gripper, not {fixed['type']!r}; "
+            f"write type: {known} (or name an instance of type {fixed['type']!r})"
+        )
+
+
+def fixed_gripper_ids(
+    fixed: Mapping[str, str],
+    vocab: Mapping[str, Sequence[str]],
+    instance_types: Mapping[str, str] | None = None,
+    origin: str = "the checkpoint's vocabulary",
+) -> dict[str, int]:
+    """The indices in ``vocab`` of a ``fixed_gripper`` spec ({"platform", "type", "instance"} names).
+
+    Every name must be in ``vocab`` (whose vocabulary it is: ``origin``) and, with
+    ``instance_types``, the type must be the instance's.
+    """
     check_fixed_gripper_keys(fixed)
     out = {}
     for level in GRIPPER_LEVELS:
         name = fixed[level]
         if name not in vocab[level]:
             raise GripperVocabularyError(
-                f"fixed_gripper {level} {name!r} is not in the checkpoint vocabulary; known {level}s: "
-                f"{', '.join(vocab[level])}"
+                f"fixed_gripper {level} {name!r} is not in {origin}; known {level}s: {', '.join(vocab[level])}"
             )
         out[level] = list(vocab[level]).index(name)
+    check_fixed_gripper_type(fixed, instance_types)
     return out
 
 
@@ -277,9 +310,29 @@ def resolve_vocabulary(config: GVLAConfig, dataset_meta: Any | None = None) -> N
             config.dataset_gripper_vocabulary,
             config.gripper_vocabulary,
             info.label if info else "the dataset",
+            vocabulary_origin(config),
         )
     if config.fixed_gripper is not None:
-        fixed_gripper_ids(config.fixed_gripper, config.gripper_vocabulary)
+        fixed_gripper_ids(
+            config.fixed_gripper,
+            config.gripper_vocabulary,
+            config.gripper_instance_types,
+            vocabulary_origin(config),
+        )
+    if dataset_meta is not None and reads_ids:
+        if info is not None:
+            check_dataset_consistency(dataset_meta, info, config.gripper_instance_types)
+            seen = [dict(zip(GRIPPER_LEVELS, t, strict=True)) for t in dataset_grippers(dataset_meta, info)]
+        elif config.fixed_gripper is not None:
+            seen = [{level: config.fixed_gripper[level] for level in GRIPPER_LEVELS}]
+        else:
+            raise GripperVocabularyError(
+                f"{dataset_label(dataset_meta)} has no observation.gripper.* features, and gripper_tokenizer="
+                f"{config.gripper_tokenizer!r} reads the gripper of every frame; set the gripper of its robot with "
+                "--policy.fixed_gripper='{platform: ..., type: ..., instance: ...}', or train the plain backbone "
+                "with --policy.gripper_tokenizer=none"
+            )
+        config.trained_grippers = merge_grippers(config.trained_grippers, seen)
 
 
 def _taxonomy_vocabulary(config: GVLAConfig, info: DatasetGripperInfo | None) -> None:
@@ -431,3 +484,242 @@ def check_checkpoint_fits(config: GVLAConfig, dataset_meta: Any | None) -> None:
     if theirs is not None:
         check_dataset_ids(dataset_meta, theirs)
         check_known(theirs, config.gripper_vocabulary, dataset_label(dataset_meta))
+
+
+# --------------------------------------------------------------------------------------------------
+# A dataset's own records must agree with each other before it is trained on
+# --------------------------------------------------------------------------------------------------
+MIGA_JSON = "meta/miga.json"
+
+
+def check_dataset_consistency(
+    dataset_meta: Any, info: DatasetGripperInfo, instance_types: Mapping[str, str] | None
+) -> None:
+    """Refuse a dataset whose records contradict each other on what its gripper ids mean.
+
+    The features' names are the vocabulary of record. When ``meta/miga.json`` exists (a LeRobot
+    tool may have dropped it: then there is nothing to contradict), its cached vocabulary must equal
+    the features' and the type it gives each taxonomy instance must be the taxonomy's. Each episode's
+    ``miga/type`` (where the episodes table has it) and each frame's type id must be the type of its
+    instance (``instance_types``: the policy's vocabulary).
+    """
+    label = info.label
+    root = getattr(dataset_meta, "root", None)
+    path = Path(root) / MIGA_JSON if root is not None else None
+    if path is not None and path.is_file():
+        _check_miga_json(path, info, label)
+    types = dict(instance_types or {})
+    _check_episode_types(dataset_meta, types, label)
+    for (_, gtype, instance), count in dataset_gripper_counts(dataset_meta, info).items():
+        expected = types.get(instance)
+        if expected is not None and gtype != expected:
+            raise GripperVocabularyError(
+                f"{label}: {count} frame(s) give gripper instance {instance!r} the type {gtype!r} "
+                f"(observation.gripper.type), but {instance!r} is a {expected!r} gripper; the frames would be "
+                f"routed into the {gtype!r} adapter pool. Fix the frames' type ids, or {REPAIR_HINT}"
+            )
+
+
+def _check_miga_json(path: Path, info: DatasetGripperInfo, label: str) -> None:
+    import json
+
+    try:
+        raw = json.loads(path.read_text())
+    except (OSError, ValueError) as err:
+        raise GripperVocabularyError(f"{label}: {MIGA_JSON} cannot be read ({err}); {REPAIR_HINT}") from None
+    if not isinstance(raw, Mapping):
+        raise GripperVocabularyError(f"{label}: {MIGA_JSON} is not a JSON object; {REPAIR_HINT}")
+    cached = raw.get("vocabulary")
+    if isinstance(cached, Mapping):
+        cached = {level: cached.get(level) for level in GRIPPER_LEVELS}
+        if cached != info.vocabulary:
+            diff = [lv for lv in GRIPPER_LEVELS if cached[lv] != info.vocabulary[lv]]
+            level = diff[0]
+            raise GripperVocabularyError(
+                f"{label}: the gripper vocabulary cached in {MIGA_JSON} differs from the one its features' names "
+                f"hold (the vocabulary of record): {level}s {cached[level]} vs {info.vocabulary[level]}; the "
+                f"cache is stale, {REPAIR_HINT}"
+            )
+    taxonomy = default_taxonomy()
+    entries = raw.get("gripper_instances")
+    for name, entry in entries.items() if isinstance(entries, Mapping) else []:
+        gtype = entry.get("type") if isinstance(entry, Mapping) else None
+        if gtype and name in taxonomy.gripper_instances and taxonomy.type_of(name) != gtype:
+            raise GripperVocabularyError(
+                f"{label}: {MIGA_JSON} gives gripper instance {name!r} the type {gtype!r}, but the gripper "
+                f"taxonomy says {taxonomy.type_of(name)!r}; {REPAIR_HINT}"
+            )
+
+
+def _check_episode_types(dataset_meta: Any, types: Mapping[str, str], label: str) -> None:
+    from miga_taxonomy import EPISODE_COLUMNS
+
+    episodes = getattr(dataset_meta, "episodes", None)
+    inst_col, type_col = EPISODE_COLUMNS["instance"], EPISODE_COLUMNS["type"]
+    if episodes is None or not {inst_col, type_col} <= set(getattr(episodes, "column_names", None) or []):
+        return
+    data = episodes.select_columns(["episode_index", inst_col, type_col]).to_dict()
+    for ep, instance, gtype in zip(data["episode_index"], data[inst_col], data[type_col], strict=True):
+        expected = types.get(instance)
+        if instance and gtype and expected is not None and gtype != expected:
+            raise GripperVocabularyError(
+                f"{label}: episode {ep} of meta/episodes says gripper instance {instance!r} is of type {gtype!r}, "
+                f"but it is a {expected!r} gripper; {REPAIR_HINT}"
+            )
+
+
+def dataset_gripper_counts(dataset_meta: Any, info: DatasetGripperInfo) -> dict[tuple[str, str, str], int]:
+    """(platform, type, instance) names of a dataset's frames -> number of frames.
+
+    Read from the id columns of its data files (the frames themselves, not a summary); ids outside
+    the vocabulary are refused by :func:`check_dataset_ids` first.
+    """
+    root = getattr(dataset_meta, "root", None)
+    files = sorted((Path(root) / "data").rglob("*.parquet")) if root is not None else []
+    if not files:
+        return {}
+    signature = tuple((str(f), f.stat().st_size, f.stat().st_mtime_ns) for f in files)
+    rows = _id_rows(signature)
+    vocab = info.vocabulary
+    out: dict[tuple[str, str, str], int] = {}
+    for (p, t, i), count in rows.items():
+        if (
+            max(p, t, i) < 0
+            or p >= len(vocab["platform"])
+            or t >= len(vocab["type"])
+            or i >= len(vocab["instance"])
+        ):
+            raise GripperVocabularyError(
+                f"{info.label}: frames hold gripper ids (platform {p}, type {t}, instance {i}) outside the "
+                f"vocabulary of its features; {REPAIR_HINT}"
+            )
+        key = (vocab["platform"][p], vocab["type"][t], vocab["instance"][i])
+        out[key] = out.get(key, 0) + count
+    return out
+
+
+def dataset_grippers(dataset_meta: Any, info: DatasetGripperInfo) -> list[tuple[str, str, str]]:
+    """The sorted (platform, type, instance) names a dataset's frames carry."""
+    return sorted(dataset_gripper_counts(dataset_meta, info))
+
+
+_ID_ROWS_CACHE: dict[tuple, dict[tuple[int, int, int], int]] = {}
+
+
+def _id_rows(signature: tuple) -> dict[tuple[int, int, int], int]:
+    if signature not in _ID_ROWS_CACHE:
+        import numpy as np
+        import pyarrow.parquet as pq
+
+        columns = [GRIPPER_KEYS[level] for level in GRIPPER_LEVELS]
+        parts = []
+        for path, _, _ in signature:
+            table = pq.read_table(path, columns=columns)
+            parts.append(np.stack([_int_column(table.column(c)) for c in columns], axis=1))
+        ids = np.concatenate(parts) if parts else np.zeros((0, 3), dtype=np.int64)
+        unique, counts = np.unique(ids, axis=0, return_counts=True)
+        _ID_ROWS_CACHE.clear()  # one dataset at a time
+        _ID_ROWS_CACHE[signature] = {
+            tuple(int(v) for v in row): int(n) for row, n in zip(unique, counts, strict=True)
+        }
+    return _ID_ROWS_CACHE[signature]
+
+
+def _int_column(column: Any):
+    import numpy as np
+    import pyarrow as pa
+
+    column = column.combine_chunks()
+    while pa.types.is_list(column.type) or pa.types.is_fixed_size_list(column.type):
+        column = column.flatten()
+    return np.asarray(column.to_numpy(zero_copy_only=False), dtype=np.int64)
+
+
+def merge_grippers(
+    known: Sequence[Mapping[str, str]] | None, new: Sequence[Mapping[str, str]]
+) -> list[dict[str, str]]:
+    """The union of two lists of {"platform", "type", "instance"} names, sorted."""
+    triples = {tuple(g[level] for level in GRIPPER_LEVELS) for g in [*(known or []), *new]}
+    return [dict(zip(GRIPPER_LEVELS, t, strict=True)) for t in sorted(triples)]
+
+
+# --------------------------------------------------------------------------------------------------
+# A checkpoint's files must agree with each other
+# --------------------------------------------------------------------------------------------------
+GRIPPER_STEP_NAME = "gvla_gripper_processor"
+#: weights whose first dimension counts one vocabulary level
+LEVEL_TENSORS = (
+    ("gripper_conditioner.platform_prompts", "platform"),
+    ("gripper_conditioner.type_prompts", "type"),
+    ("gripper_conditioner.instance_prompts", "instance"),
+    ("gripper_head.weight", "type"),
+    (".platform_adapters.down_weight", "platform"),
+    (".gripper_adapters.down_weight", "type"),
+)
+
+
+def _vocabulary_difference(
+    ours: Mapping[str, Sequence[str]], theirs: Mapping[str, Sequence[str]], names: tuple[str, str]
+) -> str:
+    for level in GRIPPER_LEVELS:
+        a, b = list(ours.get(level) or []), list(theirs.get(level) or [])
+        if a == b:
+            continue
+        only_a, only_b = [n for n in a if n not in b], [n for n in b if n not in a]
+        parts = []
+        if only_b:
+            parts.append(f"{level}(s) {only_b} missing from {names[0]}")
+        if only_a:
+            parts.append(f"{level}(s) {only_a} missing from {names[1]}")
+        if not parts:
+            parts.append(f"the {level}s are in another order ({a} vs {b})")
+        return "; ".join(parts)
+    return "no difference"
+
+
+def check_checkpoint_files(config: GVLAConfig, folder: Path) -> None:
+    """Cross-check a local checkpoint's ``config.json``, ``policy_preprocessor.json`` and weights.
+
+    The config's ``gripper_vocabulary`` must be the saved processor's ``model_vocabulary`` (the
+    indices the processor hands the model), name for name and in order, and every weight table
+    indexed by a vocabulary level must have one row per name. A file edited on its own (a reordered
+    or dropped entry) is an error naming the files and the entries.
+    """
+    vocab = config.gripper_vocabulary
+    if vocab is None:
+        return
+    import json
+
+    cfg_file = folder / "config.json"
+    pre_file = folder / "policy_preprocessor.json"
+    if pre_file.is_file():
+        try:
+            steps = json.loads(pre_file.read_text()).get("steps") or []
+        except (OSError, ValueError) as err:
+            raise GripperVocabularyError(f"{pre_file} cannot be read ({err})") from None
+        for step in steps:
+            if isinstance(step, Mapping) and step.get("registry_name") == GRIPPER_STEP_NAME:
+                saved = (step.get("config") or {}).get("model_vocabulary")
+                if saved is not None and {lv: list(saved.get(lv) or []) for lv in GRIPPER_LEVELS} != vocab:
+                    raise GripperVocabularyError(
+                        f"{cfg_file} (gripper_vocabulary) and {pre_file} ({GRIPPER_STEP_NAME} model_vocabulary) "
+                        f"disagree: {_vocabulary_difference(vocab, saved, ('config.json', pre_file.name))}; one of them was edited, restore it "
+                        "(the processor maps ids into the processor file's order, the weights follow the config's)"
+                    )
+    weights = folder / "model.safetensors"
+    if not weights.is_file():
+        return
+    from safetensors import safe_open
+
+    with safe_open(str(weights), framework="pt") as f:
+        for key in f.keys():  # noqa: SIM118  (safe_open handles have keys() only)
+            level = next((lv for suffix, lv in LEVEL_TENSORS if key.endswith(suffix)), None)
+            if level is None:
+                continue
+            rows = f.get_slice(key).get_shape()[0]
+            if rows != len(vocab[level]):
+                raise GripperVocabularyError(
+                    f"{weights} holds {rows} {level} rows ({key}) but {cfg_file} lists {len(vocab[level])} "
+                    f"{level}s in gripper_vocabulary ({', '.join(vocab[level])}); an entry was dropped or added "
+                    "by hand: restore the checkpoint's config.json"
+                )

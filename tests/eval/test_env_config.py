@@ -24,9 +24,11 @@ def test_unknown_gripper_and_platform_are_named_errors():
 
 
 def test_unknown_task_lists_valid_selectors():
-    cfg = MigaEnvConfig(task="NoSuchTask")
-    with pytest.raises(ValueError, match="selects no task; valid: all, flat, stacked"):
-        cfg.cells()
+    """Refused when the config is built (lerobot-eval parses it before making any env or policy)."""
+    from lerobot_gvla.env_config import MigaEnvConfigError
+
+    with pytest.raises(MigaEnvConfigError, match="selects no task; valid: all, flat, stacked"):
+        MigaEnvConfig(task="NoSuchTask")
 
 
 def test_cells_cover_grippers_and_platforms():
