@@ -148,7 +148,7 @@ def _setup_world(spec: mujoco.MjSpec, image_size: int, timestep: float) -> None:
     vis = spec.visual
     vis.global_.offwidth = vis.global_.offheight = max(int(image_size), 64)
     vis.quality.offsamples = 0  # no MSAA: llvmpipe pays per sample
-    vis.quality.shadowsize = 0  # no shadow maps (DESIGN 5: expensive on llvmpipe)
+    vis.quality.shadowsize = 0  # no shadow maps: a 1024^2 map costs ~2.5x a frame on llvmpipe
     # a fixed extent makes the clip planes (and so the depth range) the same in every scene:
     # near 1 cm (close enough for the wrist camera), far 100 m
     spec.stat.extent = SCENE_EXTENT

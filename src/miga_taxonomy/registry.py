@@ -1,4 +1,4 @@
-"""Loading and querying the gripper taxonomy registry (DESIGN.md section 3)."""
+"""Loading and querying the gripper taxonomy registry."""
 
 from __future__ import annotations
 

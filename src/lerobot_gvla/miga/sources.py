@@ -305,7 +305,7 @@ class _SyntheticEpisode(Episode):
 
 # --- expert (miga_envs) -----------------------------------------------------------------------------
 class ExpertSource(EpisodeSource):
-    """Scripted experts of ``miga_envs`` on its gymnasium environments (DESIGN.md section 8).
+    """Scripted experts of ``miga_envs`` on its gymnasium environments.
 
     ``gymnasium.make("miga/<task>-v0", platform=..., gripper=..., image_size=..., obs_type=...)``;
     ``miga_envs.make_expert(env, noise=..., seed=...)`` with ``act(obs)`` and ``substep``.
