@@ -1,0 +1,239 @@
+"""Roll lerobot-eval's per-cell successes up into the paper's Table 2 layout, with Wilson intervals.
+
+Input: an ``eval_info.json`` written by lerobot-eval (or ``miga-benchmark``) over ``--env.type=miga``:
+its ``per_task`` entries name each cell ``<Task>__<platform>__<gripper>`` and list the episodes'
+``successes``. Output (:func:`rollup`): success counts, rates and 95 % Wilson score intervals per
+cell, task, category, gripper type, platform and (category x gripper type), plus the Table 2 rows
+(one per gripper type and ``all``; columns Flat / Stacked / Constrained / Semantic / Avg, where Avg
+is the mean of the category rates, as in the paper). :func:`write_rollup` writes it as
+``benchmark.json``, ``benchmark.md`` and ``benchmark.png`` beside ``eval_info.json`` and adds it to
+``eval_info.json`` under ``"miga_benchmark"``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import defaultdict
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from .protocol import CATEGORY_COLUMNS, PROTOCOL_NAME, BenchmarkError, parse_cell_name
+
+#: two-sided 95 % normal quantile
+Z95 = 1.959963984540054
+ROLLUP_KEY = "miga_benchmark"
+JSON_NAME, MD_NAME, PNG_NAME = "benchmark.json", "benchmark.md", "benchmark.png"
+
+
+def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion (``(nan, nan)`` for ``n == 0``)."""
+    if n < 0 or successes < 0 or successes > n:
+        raise BenchmarkError(f"need 0 <= successes <= n, got successes={successes}, n={n}")
+    if n == 0:
+        return (math.nan, math.nan)
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    lo = 0.0 if successes == 0 else max(0.0, centre - half)
+    hi = 1.0 if successes == n else min(1.0, centre + half)
+    return (lo, hi)
+
+
+def summarize(successes: int, n: int) -> dict[str, Any]:
+    """``{"n", "successes", "success_rate", "ci95": [lo, hi]}`` (rates in [0, 1])."""
+    lo, hi = wilson_interval(successes, n)
+    return {
+        "n": n,
+        "successes": successes,
+        "success_rate": successes / n if n else math.nan,
+        "ci95": [lo, hi],
+    }
+
+
+def _task_categories() -> dict[str, str]:
+    import miga_envs
+
+    return {t["name"]: t["category"] for t in miga_envs.list_tasks()}
+
+
+def cell_successes(eval_info: Mapping[str, Any]) -> dict[str, list[bool]]:
+    """Cell name -> the success of each of its episodes, from an ``eval_info.json`` dict."""
+    per_task = eval_info.get("per_task")
+    if not isinstance(per_task, list):
+        raise BenchmarkError("eval_info has no 'per_task' list (is it lerobot-eval's eval_info.json?)")
+    out: dict[str, list[bool]] = defaultdict(list)
+    for entry in per_task:
+        try:
+            group, successes = entry["task_group"], entry["metrics"]["successes"]
+        except (KeyError, TypeError):
+            raise BenchmarkError(
+                f"eval_info per_task entry {entry!r} lacks task_group / metrics.successes"
+            ) from None
+        out[group].extend(bool(s) for s in successes)
+    return dict(out)
+
+
+def rollup(
+    cells: Mapping[str, Iterable[bool]] | Mapping[str, Any], categories: Mapping[str, str] | None = None
+) -> dict[str, Any]:
+    """The roll-up of per-cell successes (or of an ``eval_info.json`` dict with ``per_task``).
+
+    Args:
+        cells: cell name -> episode successes, or lerobot-eval's eval_info dict.
+        categories: task name -> category; default: the registered MiGA tasks'.
+    """
+    if "per_task" in cells:
+        cells = cell_successes(cells)
+    from miga_taxonomy import TaxonomyError, default_taxonomy
+
+    tax = default_taxonomy()
+    categories = dict(categories) if categories is not None else _task_categories()
+    counts: dict[str, dict[Any, list[int]]] = {
+        k: defaultdict(lambda: [0, 0])
+        for k in ("cell", "task", "category", "gripper_type", "platform", "category_x_gripper_type")
+    }
+    total = [0, 0]
+    for name, outcomes in cells.items():
+        task, platform, gripper = parse_cell_name(name)
+        if task not in categories:
+            raise BenchmarkError(
+                f"cell {name!r}: unknown task {task!r}; known: {', '.join(sorted(categories))}"
+            )
+        try:
+            gtype = tax.type_of(gripper)
+        except TaxonomyError as err:
+            raise BenchmarkError(f"cell {name!r}: {err}") from None
+        outcomes = [bool(o) for o in outcomes]
+        s, n = sum(outcomes), len(outcomes)
+        cat = categories[task]
+        for level, key in (
+            ("cell", name),
+            ("task", task),
+            ("category", cat),
+            ("gripper_type", gtype),
+            ("platform", platform),
+            ("category_x_gripper_type", f"{cat}/{gtype}"),
+        ):
+            counts[level][key][0] += s
+            counts[level][key][1] += n
+        total[0] += s
+        total[1] += n
+    if total[1] == 0:
+        raise BenchmarkError("no evaluated episode to roll up (every cell is empty)")
+    out: dict[str, Any] = {"protocol": PROTOCOL_NAME}
+    for level, table in counts.items():
+        out[level] = {key: summarize(s, n) for key, (s, n) in sorted(table.items())}
+    out["overall"] = summarize(*total)
+    out["table2"] = _table2(out)
+    return out
+
+
+def _table2(r: Mapping[str, Any]) -> dict[str, Any]:
+    """Rows: each gripper type, then ``all``; columns: the categories (rate, ci, n) and ``avg``."""
+    rows: dict[str, Any] = {}
+    types = sorted(r["gripper_type"])
+    for row in [*types, "all"]:
+        cols: dict[str, Any] = {}
+        for cat in CATEGORY_COLUMNS:
+            cell = (
+                r["category"].get(cat) if row == "all" else r["category_x_gripper_type"].get(f"{cat}/{row}")
+            )
+            cols[cat] = cell
+        rates = [c["success_rate"] for c in cols.values() if c is not None]
+        cols["avg"] = sum(rates) / len(rates) if rates else math.nan
+        cols["pooled"] = r["overall"] if row == "all" else r["gripper_type"][row]
+        rows[row] = cols
+    return {"columns": [*CATEGORY_COLUMNS, "avg"], "rows": rows}
+
+
+def _pct(x: float) -> str:
+    return "-" if x is None or math.isnan(x) else f"{100 * x:.1f}"
+
+
+def _cell_md(c: Mapping[str, Any] | None) -> str:
+    if c is None:
+        return "-"
+    lo, hi = c["ci95"]
+    return f"{_pct(c['success_rate'])} [{_pct(lo)}, {_pct(hi)}] (n={c['n']})"
+
+
+def markdown(r: Mapping[str, Any], title: str = "MiGA benchmark") -> str:
+    """Table 2 (success %, 95 % Wilson interval, episodes) plus per-task and per-cell tables."""
+    lines = [
+        f"## {title}",
+        "",
+        f"Protocol `{r['protocol']}`. Success rate in %, [95 % Wilson interval], (episodes). "
+        "Avg is the mean of the category rates (the paper's Avg.); Pooled is over all episodes of the row.",
+        "",
+        "| Gripper type | Flat | Stacked | Constrained | Semantic | Avg | Pooled |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for row, cols in r["table2"]["rows"].items():
+        cells = [_cell_md(cols[c]) for c in CATEGORY_COLUMNS]
+        lines.append(f"| {row} | {' | '.join(cells)} | {_pct(cols['avg'])} | {_cell_md(cols['pooled'])} |")
+    for level, heading in (("task", "Task"), ("platform", "Platform"), ("cell", "Cell")):
+        lines += ["", f"| {heading} | Success % [95 % CI] (n) |", "|---|---|"]
+        lines += [f"| {k} | {_cell_md(v)} |" for k, v in r[level].items()]
+    return "\n".join(lines) + "\n"
+
+
+def plot(r: Mapping[str, Any], path: str | Path, title: str = "MiGA benchmark") -> Path:
+    """A grouped bar chart of Table 2: categories on x, one bar per gripper type, Wilson error bars."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = {k: v for k, v in r["table2"]["rows"].items() if k != "all"}
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    width = 0.8 / max(1, len(rows))
+    for i, (gtype, cols) in enumerate(rows.items()):
+        xs, ys, err = [], [], [[], []]
+        for j, cat in enumerate(CATEGORY_COLUMNS):
+            c = cols[cat]
+            if c is None:
+                continue
+            rate, (lo, hi) = 100 * c["success_rate"], c["ci95"]
+            xs.append(j + (i - (len(rows) - 1) / 2) * width)
+            ys.append(rate)
+            err[0].append(rate - 100 * lo)
+            err[1].append(100 * hi - rate)
+        ax.bar(xs, ys, width=width, yerr=err, capsize=3, label=gtype)
+    ax.set_xticks(range(len(CATEGORY_COLUMNS)), [c.capitalize() for c in CATEGORY_COLUMNS])
+    ax.set_ylim(0, 105)
+    ax.set_ylabel("success rate (%)")
+    ax.set_title(f"{title} (95 % Wilson intervals)")
+    ax.legend(fontsize=8, ncols=min(3, max(1, len(rows))))
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def write_rollup(eval_info_path: str | Path, title: str = "MiGA benchmark") -> dict[str, Any]:
+    """Roll up ``eval_info_path`` and write the JSON, Markdown and PNG beside it.
+
+    Also stores the roll-up in ``eval_info.json`` under ``"miga_benchmark"`` (written atomically).
+    Returns the roll-up.
+    """
+    path = Path(eval_info_path)
+    if not path.is_file():
+        raise BenchmarkError(f"{path}: no such eval_info.json (run lerobot-eval --env.type=miga first)")
+    try:
+        info = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise BenchmarkError(f"{path}: not valid JSON ({err})") from None
+    r = rollup(info)
+    out = path.parent
+    (out / JSON_NAME).write_text(json.dumps(r, indent=2))
+    (out / MD_NAME).write_text(markdown(r, title))
+    plot(r, out / PNG_NAME, title)
+    info[ROLLUP_KEY] = r
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(info, indent=2))
+    tmp.replace(path)
+    return r
