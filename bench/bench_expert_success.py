@@ -1,13 +1,18 @@
 """Expert success table: task x gripper instance x platform, seeded episodes per cell.
 
-Every registered benchmark task (all categories: ``miga_envs.list_tasks(benchmark_only=True)``),
-every gripper instance whose type the task supports and every platform; each cell runs
+Every registered benchmark task (all categories: ``miga_envs.list_tasks(benchmark_only=True)``;
+a development task such as ``Minimal`` only when ``--tasks`` names it), every gripper instance whose
+type the task supports and every platform with an arm model (``miga_envs.robots.arm_names()``);
+cells a task's ``supported_platforms()`` excludes (the SO-101 outside the tasks within its reach)
+and grippers over an arm's payload are skipped, and listed as skipped. Each cell runs
 ``--episodes`` episodes with seeds 0..n-1 (``env.reset(seed=k)``, ``make_expert(env, seed=k)``)
 until the env terminates (success) or truncates (time limit). Goal: >= 90 % in every cell.
 
     .venv/bin/python bench/bench_expert_success.py --episodes 20 --workers 2
     .venv/bin/python bench/bench_expert_success.py --tasks flat,stacked --platforms franka_panda \
         --grippers franka_hand,ur10_suction_cup --episodes 5 --out /tmp/table.md
+    .venv/bin/python bench/bench_expert_success.py --tasks Minimal --platforms so101 --episodes 5 \
+        --out /tmp/so101.md
 
 ``--tasks`` takes task names and / or category names. The table (markdown) is printed and
 written to ``--out`` (default ``docs/expert_success.md``); ``--json`` also writes the raw counts.
@@ -37,21 +42,27 @@ def select_tasks(spec: str | None) -> list[dict]:
     tasks = miga_envs.list_tasks(benchmark_only=True)
     if not spec:
         return tasks
+    every = miga_envs.list_tasks()
     want = [s.strip() for s in spec.split(",") if s.strip()]
-    names = {t["name"] for t in tasks}
+    names = {t["name"] for t in every}
     cats = {t["category"] for t in tasks} | {"flat", "stacked", "constrained", "semantic"}
     bad = [w for w in want if w not in names and w not in cats]
     if bad:
         raise SystemExit(
             f"unknown task or category {bad}; tasks: {', '.join(sorted(names))}; categories: {sorted(cats)}"
         )
-    return [t for t in tasks if t["name"] in want or t["category"] in want]
+    # categories select benchmark tasks; a development task runs only when named
+    return [t for t in every if t["name"] in want or (t["benchmark"] and t["category"] in want)]
 
 
 def select_cells(
-    tasks: list[dict], grippers: str | None, platforms: str | None
+    tasks: list[dict], grippers: str | None, platforms: str | None, skipped: list[str] | None = None
 ) -> list[tuple[str, str, str]]:
+    """The (task, gripper, platform) cells to run; cells a task's ``supported_platforms()`` or the
+    arm's payload excludes are left out and described in ``skipped``."""
+    import miga_envs
     from miga_envs.grippers import GRIPPERS
+    from miga_envs.robots import arm_names, gripper_fits
     from miga_taxonomy import default_taxonomy
 
     tax = default_taxonomy()
@@ -60,16 +71,29 @@ def select_cells(
         if grippers
         else [n for n in tax.instance_names if n in GRIPPERS]
     )
-    plats = [p.strip() for p in platforms.split(",")] if platforms else list(tax.platform_names)
+    plats = [p.strip() for p in platforms.split(",")] if platforms else list(arm_names())
     for g in inst:
         tax.instance(g)  # clear error for unknown names
     for p in plats:
         tax.platform(p)
+        if p not in arm_names():
+            raise SystemExit(
+                f"platform {p!r} has no arm model; platforms with a model: {', '.join(arm_names())}"
+            )
+    skipped = [] if skipped is None else skipped
     cells = []
     for t in tasks:
+        supported = miga_envs.get_task_class(t["name"]).supported_platforms()
         for g in inst:
-            if tax.type_of(g) in t["supported_gripper_types"]:
-                cells.extend((t["name"], g, p) for p in plats)
+            if tax.type_of(g) not in t["supported_gripper_types"]:
+                continue
+            for p in plats:
+                if p not in supported:
+                    skipped.append(f"{t['name']} {g} {p}: the task does not support {p}")
+                elif not gripper_fits(p, g):
+                    skipped.append(f"{t['name']} {g} {p}: {g} is over {p}'s payload")
+                else:
+                    cells.append((t["name"], g, p))
     return cells
 
 
@@ -151,14 +175,10 @@ def _progress(r: dict, i: int, n: int) -> None:
 
 # --- table ------------------------------------------------------------------------------------------------
 def markdown_table(results: list[dict], command: str) -> str:
-    plats = sorted(
-        {r["platform"] for r in results},
-        key=lambda p: (
-            ["franka_panda", "ur10", "ur5", "xarm7"].index(p)
-            if p in ("franka_panda", "ur10", "ur5", "xarm7")
-            else 9
-        ),
-    )
+    from miga_envs.robots import arm_names
+
+    order = list(arm_names())
+    plats = sorted({r["platform"] for r in results}, key=lambda p: order.index(p) if p in order else 99)
     rows: dict[tuple[str, str], dict[str, dict]] = defaultdict(dict)
     for r in results:
         rows[(r["task"], r["gripper"])][r["platform"]] = r
@@ -211,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--grippers", help="comma-separated gripper instances (default: every instance with a model)"
     )
-    ap.add_argument("--platforms", help="comma-separated platforms (default: all)")
+    ap.add_argument("--platforms", help="comma-separated platforms (default: every arm with a model)")
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--noise", type=float, default=0.0, help="expert noise level")
     ap.add_argument("--workers", type=int, default=1, help="parallel worker processes")
@@ -220,7 +240,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--json", default="", help="also write the raw results here")
     a = ap.parse_args(argv)
-    cells = select_cells(select_tasks(a.tasks), a.grippers, a.platforms)
+    skipped: list[str] = []
+    cells = select_cells(select_tasks(a.tasks), a.grippers, a.platforms, skipped)
+    if skipped:
+        print(f"skipped {len(skipped)} unsupported cell(s), e.g. {skipped[0]}", file=sys.stderr)
     if not cells:
         raise SystemExit("no (task, gripper, platform) cell matches the selection")
     jobs = [(t, g, p, a.episodes, None, a.noise) for t, g, p in cells]
@@ -229,6 +252,8 @@ def main(argv: list[str] | None = None) -> int:
     command = "python bench/bench_expert_success.py " + " ".join(argv if argv is not None else sys.argv[1:])
     table = markdown_table(results, command.strip())
     table += f"\nWall time: {time.perf_counter() - t0:.0f} s with {a.workers} worker(s).\n"
+    if skipped:
+        table += f"\nSkipped {len(skipped)} cell(s) (task or payload excludes the platform).\n"
     print(table)
     if a.out:
         Path(a.out).parent.mkdir(parents=True, exist_ok=True)

@@ -15,13 +15,37 @@ from miga_envs.errors import InvalidActionError, ResetNeededError
 from miga_envs.grippers.base import Gripper
 from miga_envs.registration import get_task_class
 from miga_envs.rendering import RGBDRenderer
-from miga_envs.robots import make_arm
+from miga_envs.robots import ARMS, check_gripper_fit, make_arm
 from miga_envs.scene import CAMERAS, DEPTH_FAR, build_scene
 from miga_envs.tasks.base import Task
 from miga_taxonomy import TaxonomyError, default_taxonomy
 from miga_taxonomy.keys import ENV_GRIPPER_KEY, GRIPPER_LEVELS
 
 OBS_TYPES = ("rgbd", "rgb", "state")
+#: action / state layouts: the 7-D end-effector delta, or LeRobot's joint-position layout
+ACTION_LAYOUTS = ("eef_delta", "joint_pos")
+#: names of the eef_delta layout's action and state components (what a dataset records)
+EEF_DELTA_ACTION_NAMES = (
+    "eef_delta_pos_x",
+    "eef_delta_pos_y",
+    "eef_delta_pos_z",
+    "eef_delta_axis_angle_x",
+    "eef_delta_axis_angle_y",
+    "eef_delta_axis_angle_z",
+    "gripper_command",
+)
+EEF_DELTA_STATE_NAMES = (
+    "eef_pos_x",
+    "eef_pos_y",
+    "eef_pos_z",
+    "eef_axis_angle_x",
+    "eef_axis_angle_y",
+    "eef_axis_angle_z",
+    "gripper_state_0",
+    "gripper_state_1",
+)
+#: joint_pos layout: ``gripper.pos`` runs from 0 (closed / suction on) to 100 (open / released)
+GRIPPER_POS_OPEN = 100.0
 _OBS_ALIASES = {"pixels_depth_agent_pos": "rgbd", "pixels_agent_pos": "rgb", "pixels": "rgb"}
 #: downward tcp orientation at home: gripper x -> world +x, gripper z -> world -z
 #: bound of the non-image Box spaces (finite, as gymnasium's checker wants): metres, radians,
@@ -57,32 +81,33 @@ def _short(value: Any, limit: int = 80) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def action_array(action: Any) -> np.ndarray:
-    """``action`` as a float64 ``(7,)`` array, or :class:`InvalidActionError` naming what is wrong.
+def action_array(action: Any, dim: int = 7) -> np.ndarray:
+    """``action`` as a float64 ``(dim,)`` array, or :class:`InvalidActionError` naming what is wrong.
 
-    Accepted: float or int arrays of shape ``(7,)``, lists and tuples of 7 real numbers.
+    Accepted: float or int arrays of shape ``(dim,)``, lists and tuples of ``dim`` real numbers.
     Refused (before anything is cast, so numpy never warns): complex, bool, string, bytes, object
     and other non-numeric dtypes, ragged sequences, any other shape, NaN and inf.
     """
     unchanged = "the simulation state was left unchanged"
+    valid = _VALID_ACTION.replace("7", str(dim)) if dim != 7 else _VALID_ACTION
     try:
         a = np.asarray(action)
     except (ValueError, TypeError) as err:
         raise InvalidActionError(
-            f"action {_short(action)} is not an array ({err}); {_VALID_ACTION}; {unchanged}"
+            f"action {_short(action)} is not an array ({err}); {valid}; {unchanged}"
         ) from err
     if a.dtype.kind not in _ACTION_KINDS:
         kind = _KIND_NAMES.get(a.dtype.kind, a.dtype.kind)
         raise InvalidActionError(
-            f"action {_short(action)} has a {kind} dtype ({a.dtype}); {_VALID_ACTION}; {unchanged}"
+            f"action {_short(action)} has a {kind} dtype ({a.dtype}); {valid}; {unchanged}"
         )
-    if a.shape != (7,):
+    if a.shape != (dim,):
         raise InvalidActionError(
-            f"action {_short(action)} has shape {a.shape}, not (7,); {_VALID_ACTION}; {unchanged}"
+            f"action {_short(action)} has shape {a.shape}, not ({dim},); {valid}; {unchanged}"
         )
     a = a.astype(np.float64)
     if not np.all(np.isfinite(a)):
-        raise InvalidActionError(f"action {a.tolist()} contains NaN or inf; {_VALID_ACTION}; {unchanged}")
+        raise InvalidActionError(f"action {a.tolist()} contains NaN or inf; {valid}; {unchanged}")
     return a
 
 
@@ -219,6 +244,7 @@ class MigaEnv(gym.Env):
         task_kwargs: dict | None = None,
         arm_kwargs: dict | None = None,
         ik_config: IKConfig | None = None,
+        action_layout: str = "eef_delta",
     ) -> None:
         # --- validate every argument before any heavy work -------------------------------------
         obs_type = _OBS_ALIASES.get(obs_type, obs_type)
@@ -233,6 +259,8 @@ class MigaEnv(gym.Env):
         n_sub = round(1.0 / (control_freq * timestep))
         if n_sub < 1 or abs(n_sub * timestep * control_freq - 1.0) > 1e-6:
             raise ValueError(f"control period 1/{control_freq} s is not a multiple of timestep {timestep} s")
+        if action_layout not in ACTION_LAYOUTS:
+            raise ValueError(f"unknown action_layout {action_layout!r}; valid: {', '.join(ACTION_LAYOUTS)}")
         tax = default_taxonomy()
         tax.platform(platform)
         gripper_name = gripper.name if isinstance(gripper, Gripper) else gripper
@@ -241,12 +269,21 @@ class MigaEnv(gym.Env):
         tax.instance(gripper_name)
         task_cls = get_task_class(task) if isinstance(task, str) else task
         task_cls.check_language()
+        if platform not in ARMS:
+            make_arm(platform)  # TaxonomyError: the platform has no arm model (lists those that do)
+        if platform not in task_cls.supported_platforms():
+            raise TaxonomyError(
+                f"task {task_cls.name!r} does not support platform {platform!r} (its workspace is out "
+                f"of that arm's reach or the arm has no model); supported platforms: "
+                f"{', '.join(task_cls.supported_platforms())}"
+            )
         gtype = tax.type_of(gripper_name)
         if gtype not in task_cls.supported_gripper_types():
             raise TaxonomyError(
                 f"task {task_cls.name!r} does not support gripper {gripper_name!r} (type {gtype!r}); "
                 f"supported gripper types: {', '.join(task_cls.supported_gripper_types())}"
             )
+        check_gripper_fit(platform, gripper_name)  # TaxonomyError: over the arm's payload
 
         self.render_mode = render_mode
         self.obs_type = obs_type
@@ -256,6 +293,7 @@ class MigaEnv(gym.Env):
         self.terminate_on_success = bool(terminate_on_success)
         self.platform = platform
         self.gripper_name = gripper_name
+        self.action_layout = action_layout
 
         # --- build ----------------------------------------------------------------------------
         self.arm = make_arm(platform, **(arm_kwargs or {}))
@@ -287,6 +325,9 @@ class MigaEnv(gym.Env):
         layout = self.scene.layout
         ws_low, ws_high = self.task_def.workspace(layout)
         hx, hy, hz = self.task_def.home_tcp
+        if self.arm.max_home_height is not None:
+            excess = max(0.0, self._tool_length() - self.arm.home_tool_length)
+            hz = min(hz, self.arm.max_home_height - excess)
         self.home_tcp_pos = np.array([hx, hy, layout.table_top_z + hz])
         self.controller = DiffIKController(
             self.model,
@@ -317,10 +358,24 @@ class MigaEnv(gym.Env):
         self.controller.home = q_home.copy()
 
         # --- spaces ---------------------------------------------------------------------------
-        self.action_space = spaces.Box(ACTION_LOW.copy(), ACTION_HIGH.copy(), dtype=np.float32)
+        if action_layout == "joint_pos":
+            lo_deg = np.degrees(self.controller.lo)
+            hi_deg = np.degrees(self.controller.hi)
+            self.action_space = spaces.Box(
+                np.append(lo_deg, 0.0).astype(np.float32),
+                np.append(hi_deg, GRIPPER_POS_OPEN).astype(np.float32),
+                dtype=np.float32,
+            )
+            self.action_names: tuple[str, ...] = self.arm.joint_pos_names
+            self.state_names: tuple[str, ...] = self.arm.joint_pos_names
+        else:
+            self.action_space = spaces.Box(ACTION_LOW.copy(), ACTION_HIGH.copy(), dtype=np.float32)
+            self.action_names = EEF_DELTA_ACTION_NAMES
+            self.state_names = EEF_DELTA_STATE_NAMES
+        self._gripper_command = -1.0
         n_env = len(self.task_def.environment_state(self.model, self.data))
         obs: dict[str, spaces.Space] = {
-            "agent_pos": spaces.Box(-BOUND, BOUND, (8,), dtype=np.float32),
+            "agent_pos": spaces.Box(-BOUND * 10, BOUND * 10, (len(self.state_names),), dtype=np.float32),
             ENV_GRIPPER_KEY: spaces.Dict(
                 {
                     level: spaces.Box(0, len(self.gripper_vocabulary[level]) - 1, (1,), dtype=np.int64)
@@ -384,6 +439,7 @@ class MigaEnv(gym.Env):
         self.controller.reset_goal(d)
         settle = np.zeros(7)
         settle[6] = -1.0
+        self._gripper_command = -1.0
         for _ in range(self.settle_steps):
             self._control_step(settle)
         self.controller.reset_goal(d)
@@ -405,8 +461,10 @@ class MigaEnv(gym.Env):
                 f"{type(self).__name__}.step() before reset(): call env.reset(seed=...) first "
                 "(nothing was stepped; the simulation state was left unchanged)"
             )
-        a = action_array(action)
+        a = action_array(action, self.action_space.shape[0])
         a = np.clip(a, self.action_space.low, self.action_space.high)
+        if self.action_layout == "joint_pos":
+            a = self._joint_action(a)
         bad_before = int(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
         self._control_step(a)
         self._steps += 1
@@ -433,10 +491,37 @@ class MigaEnv(gym.Env):
             self._renderer = None
 
     # --- internals ------------------------------------------------------------------------------
+    def _tool_length(self) -> float:
+        """How far (m) the tcp sits out of the flange, along the flange's z axis."""
+        d = mujoco.MjData(self.model)
+        mujoco.mj_kinematics(self.model, d)
+        flange = self.arm.flange_site_id
+        rel = d.site_xpos[self.gripper.tcp_site_id] - d.site_xpos[flange]
+        return float((d.site_xmat[flange].reshape(3, 3).T @ rel)[2])
+
+    def _joint_action(self, a: np.ndarray) -> np.ndarray:
+        """A joint_pos action (degrees, gripper.pos) as joint targets (rad) + gripper command."""
+        q = np.radians(a[: self.arm.dof])
+        command = 1.0 - 2.0 * float(a[-1]) / GRIPPER_POS_OPEN
+        return np.append(q, command)
+
     def _control_step(self, a: np.ndarray) -> None:
         m, d = self.model, self.data
-        self.controller.apply_delta(d, a[:3], a[3:6])
-        q_target = self.controller.solve(d)
+        if len(a) == self.arm.dof + 1 and self.action_layout == "joint_pos":
+            # joint targets go to the servos like a real position-controlled arm's, bounded per
+            # step by the published joint velocities
+            q_now = d.qpos[self.arm.qpos_adr]
+            step = a[: self.arm.dof] - q_now
+            bound = self.controller.max_step
+            ratio = float(np.max(np.abs(step) / bound))
+            q_target = np.clip(
+                q_now + (step / ratio if ratio > 1.0 else step), self.controller.lo, self.controller.hi
+            )
+            a = np.append(np.zeros(6), a[-1])
+        else:
+            self.controller.apply_delta(d, a[:3], a[3:6])
+            q_target = self.controller.solve(d)
+        self._gripper_command = float(a[6])
         d.ctrl[self.gripper.actuator_ids] = self.gripper.format_action(float(a[6]))
         act = self.arm.actuator_ids
         q_prev = d.ctrl[act].copy()
@@ -468,10 +553,8 @@ class MigaEnv(gym.Env):
         return self._renderer.render(self.data)
 
     def _obs(self) -> dict[str, Any]:
-        pos, mat = self.tcp_pose()
-        gstate = np.asarray(self.gripper.state(self.data), dtype=np.float32).reshape(2)
         obs: dict[str, Any] = {
-            "agent_pos": np.concatenate([pos, mat_to_axis_angle(mat), gstate]).astype(np.float32),
+            "agent_pos": self._agent_pos(),
             ENV_GRIPPER_KEY: {k: v.copy() for k, v in self.gripper_index.items()},
             "environment_state": self.task_def.environment_state(self.model, self.data).astype(np.float32),
         }
@@ -482,6 +565,16 @@ class MigaEnv(gym.Env):
             if self.obs_type == "rgbd":
                 obs["depth"] = {c: frames[c][1] for c in CAMERAS}
         return obs
+
+    def _agent_pos(self) -> np.ndarray:
+        if self.action_layout == "joint_pos":
+            q = np.degrees(self.data.qpos[self.arm.qpos_adr])
+            opening = getattr(self.gripper, "opening", None)
+            frac = opening(self.data) if opening is not None else (1.0 - self._gripper_command) / 2.0
+            return np.append(q, GRIPPER_POS_OPEN * frac).astype(np.float32)
+        pos, mat = self.tcp_pose()
+        gstate = np.asarray(self.gripper.state(self.data), dtype=np.float32).reshape(2)
+        return np.concatenate([pos, mat_to_axis_angle(mat), gstate]).astype(np.float32)
 
     # --- pickling (the GL context stays behind; it is recreated on the next render) --------------
     def __getstate__(self) -> dict:

@@ -255,7 +255,7 @@ def build_scene(
     _add_table(spec)
 
     # arm at the robot base, gripper at the arm's flange site
-    mount = spec.worldbody.add_frame(pos=list(ROBOT_BASE))
+    mount = spec.worldbody.add_frame(pos=[b + o for b, o in zip(ROBOT_BASE, arm.mount_offset, strict=True)])
     spec.attach(arm.build_spec(), prefix=ARM_PREFIX, frame=mount)
     flange = spec.site(ARM_PREFIX + FLANGE_SITE)
     if flange is None:
@@ -287,7 +287,7 @@ def build_scene(
         table_top_z=TABLE_TOP_Z,
         table_center=TABLE_CENTER,
         table_half_size=TABLE_HALF,
-        robot_base=ROBOT_BASE,
+        robot_base=tuple(b + o for b, o in zip(ROBOT_BASE, arm.mount_offset, strict=True)),
         platform=arm.name,
         gripper=gripper.name,
         gripper_type=gripper.type,

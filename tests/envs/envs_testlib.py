@@ -6,10 +6,19 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from miga_envs.robots import ARMS, arm_names, gripper_fits
 from miga_taxonomy import default_taxonomy
 
-PLATFORMS = ("franka_panda", "ur10", "ur5", "xarm7")
+#: every platform with an arm model (taxonomy platforms without one, e.g. so100, koch, openarm,
+#: are refused by make_arm)
+MODEL_PLATFORMS = arm_names()
+#: the full-size arms (published DH tables, 6-D tcp tracking with every gripper); the tabletop
+#: SO-101 has its own tests (tests/envs/test_so101.py)
+PLATFORMS = tuple(n for n in MODEL_PLATFORMS if not ARMS[n].tabletop)
 GRIPPERS = default_taxonomy().instance_names
+#: (platform, gripper) pairs the arm carries (payload), and the pairs it refuses
+PAIRS = tuple((p, g) for p in MODEL_PLATFORMS for g in GRIPPERS if gripper_fits(p, g))
+UNFIT_PAIRS = tuple((p, g) for p in MODEL_PLATFORMS for g in GRIPPERS if not gripper_fits(p, g))
 
 
 def gripper_or_skip(name: str):

@@ -22,8 +22,8 @@ def _compiled(name):
     return arm, model
 
 
-def test_every_taxonomy_platform_has_an_arm():
-    assert set(arm_names()) == set(default_taxonomy().platform_names) == set(PLATFORMS)
+def test_every_arm_is_a_taxonomy_platform():
+    assert set(PLATFORMS) | {"so101"} == set(arm_names()) <= set(default_taxonomy().platform_names)
 
 
 @pytest.mark.parametrize("name", PLATFORMS)

@@ -266,8 +266,10 @@ def test_check_env_passes():
 
 # --- errors ------------------------------------------------------------------------------------
 def test_bad_names_are_clear_errors():
-    with pytest.raises(TaxonomyError, match=r"unknown platform 'kuka'.*franka_panda, ur10, ur5, xarm7"):
+    with pytest.raises(TaxonomyError, match=r"unknown platform 'kuka'; known platforms: ") as err:
         MigaEnv(platform="kuka", gripper="franka_hand")
+    listed = str(err.value).split("known platforms: ", 1)[1].split(", ")
+    assert set(listed) == set(default_taxonomy().platform_names)
     with pytest.raises(TaxonomyError, match=r"unknown gripper instance 'barrett_hand'.*franka_hand"):
         MigaEnv(platform="ur5", gripper="barrett_hand")
     with pytest.raises(ValueError, match=r"unknown task 'NoSuchTask'.*Minimal"):

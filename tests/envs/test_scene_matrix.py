@@ -1,14 +1,18 @@
-"""Every platform x gripper: compiles, steps 2 simulated seconds under random actions with no
-MuJoCo warning, no NaN and no deep penetration."""
+"""Every platform with a model x every gripper it carries: compiles, steps 2 simulated seconds
+under random actions with no MuJoCo warning, no NaN and no deep penetration; the pairs an arm
+cannot carry are refused clearly."""
 
 from __future__ import annotations
 
 import mujoco
 import numpy as np
 import pytest
-from envs_testlib import GRIPPERS, PLATFORMS, make_env
+from envs_testlib import GRIPPERS, MODEL_PLATFORMS, PAIRS, PLATFORMS, UNFIT_PAIRS, make_env
 
 from miga_envs.control import ACTION_HIGH
+from miga_envs.env import MigaEnv
+from miga_envs.robots import supported_grippers
+from miga_taxonomy import TaxonomyError, default_taxonomy
 
 MAX_PENETRATION = 0.005  # m
 #: grippers whose own contact parameters are still MuJoCo's soft defaults (reported to the
@@ -23,8 +27,40 @@ def _min_contact_dist(data: mujoco.MjData) -> float:
     return float(data.contact.dist[:n][active].min()) if active.any() else np.inf
 
 
-@pytest.mark.parametrize("gripper", GRIPPERS)
-@pytest.mark.parametrize("platform", PLATFORMS)
+def test_pairs_cover_every_model_platform():
+    """The full-size arms carry every gripper; the SO-101 exactly the light ones (<= 0.2 kg)."""
+    for p in PLATFORMS:
+        assert supported_grippers(p) == GRIPPERS
+    assert set(supported_grippers("so101")) == {
+        "so101_jaw",
+        "koch_jaw",
+        "so101_suction_cup",
+        "so101_soft_fingers",
+    }
+    assert {p for p, _ in PAIRS} == set(MODEL_PLATFORMS)
+    assert UNFIT_PAIRS and {p for p, _ in UNFIT_PAIRS} == {"so101"}
+
+
+@pytest.mark.parametrize(("platform", "gripper"), UNFIT_PAIRS)
+def test_gripper_over_the_payload_is_refused(platform, gripper):
+    """A gripper heavier than the arm's payload: TaxonomyError naming both, the masses and the
+    grippers that fit, before the scene is built."""
+    mass = default_taxonomy().instance(gripper).mass_kg
+    with pytest.raises(TaxonomyError) as err:
+        MigaEnv(platform=platform, gripper=gripper, obs_type="state")
+    msg = str(err.value)
+    assert f"platform {platform!r} cannot carry gripper {gripper!r}" in msg
+    assert f"{mass} kg" in msg and "payload of 0.2 kg" in msg
+    assert ", ".join(supported_grippers(platform)) in msg
+
+
+@pytest.mark.parametrize("platform", ["so100", "koch", "openarm"])
+def test_platform_without_model_is_refused(platform):
+    with pytest.raises(TaxonomyError, match=rf"platform '{platform}' has no arm model yet.*so101"):
+        MigaEnv(platform=platform, gripper="so101_jaw", obs_type="state")
+
+
+@pytest.mark.parametrize(("platform", "gripper"), PAIRS)
 def test_random_actions_two_seconds(platform, gripper):
     env = make_env(platform, gripper, obs_type="state")
     _m, d = env.model, env.data

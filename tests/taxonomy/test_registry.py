@@ -15,10 +15,16 @@ def write(tmp_path: Path, text: str, name: str = "extra.toml") -> Path:
 
 def test_default_registry_has_the_design_taxonomy():
     tax = load_taxonomy(use_env=False)
-    assert tax.platform_names == ("franka_panda", "ur10", "ur5", "xarm7")
+    assert tax.platform_names == ("franka_panda", "ur10", "ur5", "xarm7", "so100", "so101", "koch", "openarm")
     assert tax.type_names == ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
-    assert tax.instances_of_type("parallel_jaw") == ("franka_hand", "robotiq_2f85")
-    assert tax.instances_of_type("suction") == ("ur10_suction_cup", "cobot_pump")
+    assert tax.instances_of_type("parallel_jaw") == (
+        "franka_hand",
+        "robotiq_2f85",
+        "so101_jaw",
+        "koch_jaw",
+        "openarm_gripper",
+    )
+    assert tax.instances_of_type("suction") == ("ur10_suction_cup", "cobot_pump", "so101_suction_cup")
     assert tax.type_of("shadow_hand") == "dexterous"
     assert tax.instance_index("robotiq_3f") == 2
     desc = tax.instance("ur10_suction_cup").descriptor()
@@ -45,7 +51,7 @@ contact = "suction"
     tax = load_taxonomy([extra], use_env=False)
     assert tax.instance_names[: len(base.instance_names)] == base.instance_names
     assert tax.instance_names[-1] == "my_vacuum"
-    assert tax.instances_of_type("suction") == ("ur10_suction_cup", "cobot_pump", "my_vacuum")
+    assert tax.instances_of_type("suction") == (*base.instances_of_type("suction"), "my_vacuum")
 
 
 def test_env_var_extends_default(tmp_path, monkeypatch):

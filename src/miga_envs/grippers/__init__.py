@@ -17,6 +17,13 @@ from miga_envs.grippers.base import (
     check_collision_bits,
 )
 from miga_envs.grippers.dexterous import InspireHand
+from miga_envs.grippers.lerobot_arms import (
+    KochJaw,
+    OpenArmGripper,
+    SO101Jaw,
+    SO101SoftFingers,
+    SO101SuctionCup,
+)
 from miga_envs.grippers.parallel import FrankaHand, Robotiq2F85
 from miga_envs.grippers.shadow import ShadowHand
 from miga_envs.grippers.soft import Soft2F
@@ -36,6 +43,11 @@ GRIPPERS: dict[str, type[Gripper]] = {
         CobotPump,
         InspireHand,
         ShadowHand,
+        SO101Jaw,
+        KochJaw,
+        OpenArmGripper,
+        SO101SuctionCup,
+        SO101SoftFingers,
     )
 }
 

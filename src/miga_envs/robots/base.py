@@ -90,6 +90,23 @@ class Arm(abc.ABC):
     max_joint_velocity: tuple[float, ...] = ()
     #: where the kinematic parameters come from (documentation)
     source: str = ""
+    #: the LeRobot robot type that drives this arm (``""``: none); its ``<motor>.pos`` names are
+    #: the joint-position action / state layout (:attr:`joint_pos_names`)
+    lerobot_robot: str = ""
+    #: where the ``base`` body sits relative to the scene's robot base point (metres, world axes)
+    mount_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    #: highest home tcp point above the table (``None``: the task's own home height) for a tool
+    #: whose tcp is at most :attr:`home_tool_length` out of the flange; a longer tool homes lower
+    #: by the excess length (the flange stays where the arm can still point the tool down)
+    max_home_height: float | None = None
+    home_tool_length: float = 0.0
+    #: heaviest gripper (kg) the arm carries: its published payload for the small servo arms;
+    #: ``None``: every gripper model (the full-size arms; the scene compensates the gripper's
+    #: gravity like the real controllers' payload compensation)
+    max_gripper_mass_kg: float | None = None
+    #: a small arm mounted on the table near the workspace: a task supports it only by listing it
+    #: in ``Task.tabletop_platforms`` (its reach is checked per task)
+    tabletop: bool = False
 
     def __init__(self) -> None:
         self.prefix = ""
@@ -105,6 +122,12 @@ class Arm(abc.ABC):
     @property
     def dof(self) -> int:
         return len(self.joint_names)
+
+    @property
+    def joint_pos_names(self) -> tuple[str, ...]:
+        """The joint-position layout: ``<joint>.pos`` per arm joint, then ``gripper.pos`` (the
+        feature names of LeRobot's robot class where the arm has one)."""
+        return (*(f"{j}.pos" for j in self.joint_names), "gripper.pos")
 
     @abc.abstractmethod
     def build_spec(self) -> mujoco.MjSpec:

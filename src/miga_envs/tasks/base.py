@@ -119,6 +119,8 @@ class Task:
     settle_steps: ClassVar[int] = 5
     #: tcp home point above the table: (x, y, height above the table top)
     home_tcp: ClassVar[tuple[float, float, float]] = (0.5, 0.0, 0.25)
+    #: small tabletop arms (e.g. ``"so101"``) whose reach fits this task; full-size arms always fit
+    tabletop_platforms: ClassVar[tuple[str, ...]] = ()
     #: False for development scenes (``Minimal``) that are not part of the benchmark
     benchmark: ClassVar[bool] = True
 
@@ -129,6 +131,14 @@ class Task:
         self.scene: Scene | None = None
 
     # --- identity ------------------------------------------------------------------------------
+    @classmethod
+    def supported_platforms(cls) -> tuple[str, ...]:
+        """Platforms (arms with a model) the task runs on: every full-size arm, plus the tabletop
+        arms listed in :attr:`tabletop_platforms` (whose reach fits this task's workspace)."""
+        from miga_envs.robots import ARMS, arm_names
+
+        return tuple(n for n in arm_names() if not ARMS[n].tabletop or n in cls.tabletop_platforms)
+
     @classmethod
     def supported_gripper_types(cls) -> tuple[str, ...]:
         return tuple(cls.gripper_types) if cls.gripper_types is not None else default_taxonomy().type_names

@@ -23,6 +23,7 @@ class Minimal(Task):
     name = "Minimal"
     category = "flat"
     benchmark = False
+    tabletop_platforms = ("so101",)
     success_height = 0.15
     max_episode_steps = 200
     instruction_templates = (
