@@ -190,9 +190,15 @@ def aggregate_miga(
     taxonomy: Taxonomy | None = None,
     provenance: dict[str, Any] | None = None,
     record_sources: bool = True,
+    progress: bool = False,
 ) -> Path:
-    """Merge MiGA datasets ``sources`` into a new dataset at ``root`` (which must not exist)."""
+    """Merge MiGA datasets ``sources`` into a new dataset at ``root`` (which must not exist).
+
+    ``progress``: a progress bar (stderr) over the sources whose ids are remapped to the merged
+    vocabulary; LeRobot's ``aggregate_datasets`` shows its own bars for the copy.
+    """
     from lerobot.datasets.aggregate import aggregate_datasets
+    from tqdm import tqdm
 
     root = Path(root)
     srcs = _as_sources(sources)
@@ -214,8 +220,10 @@ def aggregate_miga(
             k: ft["names"]["vocabulary"]
             for k, ft in identity_features(merged.vocabulary, merged.substep_vocabulary).items()
         }
-        for (_, src), info, maps in zip(srcs, infos, remaps, strict=True):
-            if _vocab_of(info) == names:  # already in the merged vocabulary
+        todo = [_vocab_of(info) != names for info in infos]
+        bar = tqdm(total=sum(todo), desc="miga-merge: remap ids", unit="dataset", disable=not progress)
+        for (_, src), maps, remap in zip(srcs, remaps, todo, strict=True):
+            if not remap:  # already in the merged vocabulary
                 roots.append(src)
                 continue
             stage = staging_path(root, "reconcile")
@@ -223,6 +231,8 @@ def aggregate_miga(
             stage_source(src, stage)
             remap_indices(stage, maps, names)
             roots.append(stage)
+            bar.update()
+        bar.close()
         aggregate_datasets(
             repo_ids=[rid for rid, _ in srcs],
             aggr_repo_id=repo_id,

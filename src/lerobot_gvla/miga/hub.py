@@ -1,18 +1,21 @@
 """Push and pull MiGA datasets: a Hugging Face Hub dataset repo or a local folder, alike.
 
 ``push_dataset(root, target)``: ``target`` is a hub id (``user/name``) or a local folder path
-(absolute, ``./...``, ``~/...`` or ``file://...``); ``pull_dataset(source, root)`` the reverse. Hub
-transfers go through ``huggingface_hub`` (``upload_folder`` / ``snapshot_download``) with the
-LeRobot conventions (dataset repo, codebase-version tag, staging ``images/`` left out), and
-``meta/miga.json`` travels with everything else.
+(absolute, ``./...``, ``~/...`` or ``file://...``); ``pull_dataset(source, root)`` the reverse. A
+push to the hub is LeRobot's ``LeRobotDataset.push_to_hub`` (dataset repo, LeRobot dataset card,
+codebase-version tag, staging ``images/`` left out) with the MiGA composition on the card; a pull
+is ``huggingface_hub.snapshot_download``. ``meta/miga.json`` travels with everything else.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import shutil
 from pathlib import Path
+from typing import Any
 
+from lerobot_gvla.miga.info import composition
 from lerobot_gvla.miga.schema import MigaFormatError
 from lerobot_gvla.miga.swap import IN_PLACE_UPDATES, recover_all
 from lerobot_gvla.miga.writer import clean_stale_staging, ensure_writable_parent, staging_path
@@ -53,6 +56,88 @@ def _copy_dataset(src: Path, dst: Path) -> Path:
     return dst
 
 
+def _md_table(header: list[str], rows: list[list[Any]]) -> str:
+    def cell(v: Any) -> str:
+        return str(v).replace("|", "\\|")
+
+    lines = ["| " + " | ".join(cell(h) for h in header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(cell(v) for v in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def composition_markdown(c: dict[str, Any]) -> str:
+    """The composition of a MiGA dataset (``miga.info.composition``) as Markdown for a dataset card."""
+    fails = 100 * c["failures"] / max(c["episodes"], 1)
+    tasks = c["tasks"]
+    grippers = sorted(c["per_gripper"], key=lambda g: (c["per_gripper"][g].get("type") or "", g))
+    rows = []
+    for g in grippers:
+        pg = c["per_gripper"][g]
+        rows.append(
+            [
+                f"{g} ({pg.get('type')})",
+                *(c["cells"].get((g, t), 0) for t in tasks),
+                pg["episodes"],
+                f"{100 * pg['failures'] / max(pg['episodes'], 1):.1f} %",
+                pg["frames"],
+                ", ".join(pg["platforms"]),
+            ]
+        )
+    rows.append(
+        [
+            "**total**",
+            *(sum(c["cells"].get((g, t), 0) for g in grippers) for t in tasks),
+            c["episodes"],
+            f"{fails:.1f} %",
+            c["frames"],
+            "",
+        ]
+    )
+    parts = [
+        "A multi-gripper (MiGA) dataset: every episode names its gripper (platform, type, instance) in "
+        "`observation.gripper.*` and in `meta/miga.json`; train it with the `gvla` policy "
+        "(`lerobot-train --policy.type=gvla --dataset.repo_id=<this repo>`).",
+        "",
+        f"**{c['episodes']} episodes**, {c['frames']} frames at {c['fps']} fps "
+        f"({c['duration_s'] / 60:.1f} min), **{len(grippers)} grippers x {len(tasks)} tasks**; "
+        f"failures {c['failures']} ({fails:.1f} %). MiGA format {c['format_version']}.",
+        "",
+        f"Cameras: {', '.join(c['cameras']) or '-'}; depth: {', '.join(c['depth_cameras']) or '-'}.",
+        "",
+        "### Episodes per gripper x task",
+        "",
+        _md_table(["gripper (type)", *tasks, "episodes", "failures", "frames", "platforms"], rows),
+    ]
+    if c["substeps"]:
+        parts += [
+            "",
+            "### Sub-steps",
+            "",
+            _md_table(
+                ["sub-step", "segments", "frames"],
+                [[k, v["segments"], v["frames"]] for k, v in c["substeps"].items()],
+            ),
+        ]
+    return "\n".join(parts)
+
+
+def _tag(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-")
+
+
+def card_tags(c: dict[str, Any], extra: list[str] | None = None) -> list[str]:
+    """Dataset-card tags: ``extra``, then ``MiGA``, ``multi-gripper`` and the types, platforms, tasks."""
+    found = ["MiGA", "multi-gripper"]
+    found += sorted({_tag(str(g.get("type"))) for g in c["per_gripper"].values() if g.get("type")})
+    found += sorted({_tag(p) for g in c["per_gripper"].values() for p in g["platforms"] if p != "?"})
+    found += sorted({_tag(t) for t in c["tasks"] if t != "?"})
+    out: list[str] = []
+    for t in [*(extra or []), *found]:
+        if t and t not in out:
+            out.append(t)
+    return out
+
+
 class InvalidDatasetError(MigaFormatError):
     """A push refused because the dataset does not pass :func:`validate_dataset`."""
 
@@ -73,12 +158,25 @@ def push_dataset(
     branch: str | None = None,
     token: str | None = None,
     force: bool = False,
+    tags: list[str] | None = None,
+    license: str | None = "apache-2.0",
+    push_videos: bool = True,
+    upload_large_folder: bool = False,
+    **card_kwargs: Any,
 ) -> str:
     """Upload (hub id) or copy (local folder) the dataset at ``root``; returns where it went.
 
     The dataset is validated first (every check of ``miga-validate``, videos decoded) and an
     invalid one is refused with :class:`InvalidDatasetError` before anything is written or sent;
     ``force=True`` pushes it anyway.
+
+    A hub id goes through LeRobot's own ``LeRobotDataset.push_to_hub`` (repository creation,
+    ``branch``, ``upload_large_folder``, ``push_videos``, the LeRobot dataset card, the
+    codebase-version tag); the card's description is the MiGA composition (grippers x tasks,
+    episodes, failures, sub-steps: what ``miga-info`` prints) and its tags add ``MiGA`` and the
+    gripper types, platforms and tasks to ``tags``. ``card_kwargs`` (``url``, ``paper``,
+    ``citation_bibtex``, ...) fill LeRobot's card template. The login is huggingface_hub's
+    (``huggingface-cli login`` or ``HF_TOKEN``).
     """
     root = Path(root)
     if not (root / "meta" / "info.json").is_file():
@@ -91,25 +189,38 @@ def push_dataset(
             raise InvalidDatasetError(root, problems)
     if is_local_target(target):
         return str(_copy_dataset(root, _local_path(target)))
-    from huggingface_hub import HfApi
-    from lerobot.datasets.dataset_metadata import CODEBASE_VERSION
+    recover_all(root)
+    busy = [name for update in IN_PLACE_UPDATES for name in update[:2] if (root / name).exists()]
+    if busy:
+        raise MigaFormatError(
+            f"refusing to push {root}: an in-place update is still running there ({', '.join(busy)}); "
+            "push once it has finished"
+        )
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     repo_id = str(target)
-    api = HfApi(token=token)
-    api.create_repo(repo_id=repo_id, repo_type="dataset", private=private, exist_ok=True)
-    if branch:
-        api.create_branch(repo_id=repo_id, branch=branch, repo_type="dataset", exist_ok=True)
-    api.upload_folder(
-        repo_id=repo_id,
-        folder_path=str(root),
-        repo_type="dataset",
-        revision=branch,
-        ignore_patterns=[f"{p}/*" for p in _IGNORE],
-    )
+    dataset = LeRobotDataset(repo_id, root=root, download_videos=False)
+    c = composition(root)
+    previous = os.environ.get("HF_TOKEN")
+    if token is not None:  # LeRobot's push_to_hub logs in as huggingface_hub does: HF_TOKEN or the login
+        os.environ["HF_TOKEN"] = token
     try:
-        api.create_tag(repo_id, tag=CODEBASE_VERSION, revision=branch, repo_type="dataset", exist_ok=True)
-    except TypeError:  # older huggingface_hub without exist_ok
-        api.create_tag(repo_id, tag=CODEBASE_VERSION, revision=branch, repo_type="dataset")
+        dataset.push_to_hub(
+            branch=branch,
+            tags=card_tags(c, tags),
+            license=license,
+            push_videos=push_videos,
+            private=private,
+            upload_large_folder=upload_large_folder,
+            dataset_description=composition_markdown(c),
+            **card_kwargs,
+        )
+    finally:
+        if token is not None:
+            if previous is None:
+                os.environ.pop("HF_TOKEN", None)
+            else:
+                os.environ["HF_TOKEN"] = previous
     return f"hf://datasets/{repo_id}"
 
 

@@ -125,3 +125,53 @@ def format_composition(c: dict[str, Any]) -> str:
         )
     )
     return "\n".join(lines)
+
+
+def plot_composition(c: dict[str, Any], path: str | os.PathLike) -> Path:
+    """A PNG of the composition: episodes per gripper x task (a heatmap with counts) and each
+    gripper's failure share. Returns ``path``; its folder must exist."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    if path.suffix.lower() != ".png":
+        raise ValueError(f"--plot={path}: the plot is a PNG file, name it <something>.png")
+    if not path.parent.is_dir():
+        raise FileNotFoundError(f"--plot={path}: folder {path.parent} does not exist")
+    tasks = c["tasks"]
+    grippers = sorted(c["per_gripper"], key=lambda g: (c["per_gripper"][g].get("type") or "", g))
+    counts = np.array([[c["cells"].get((g, t), 0) for t in tasks] for g in grippers], dtype=float)
+    fails = [
+        100 * c["per_gripper"][g]["failures"] / max(c["per_gripper"][g]["episodes"], 1) for g in grippers
+    ]
+    labels = [f"{g} ({c['per_gripper'][g].get('type')})" for g in grippers]
+    height = 1.2 + 0.45 * max(len(grippers), 1)
+    fig, (ax, bx) = plt.subplots(
+        1,
+        2,
+        figsize=(3 + 0.9 * max(len(tasks), 1) + 3, height),
+        gridspec_kw={"width_ratios": [max(len(tasks), 1), 2]},
+    )
+    im = ax.imshow(counts if counts.size else np.zeros((1, 1)), cmap="Blues", aspect="auto")
+    ax.set_xticks(range(len(tasks)), tasks, rotation=30, ha="right")
+    ax.set_yticks(range(len(grippers)), labels)
+    for i in range(len(grippers)):
+        for j in range(len(tasks)):
+            v = int(counts[i, j])
+            ax.text(
+                j, i, str(v), ha="center", va="center", color="white" if v > counts.max() / 2 else "black"
+            )
+    ax.set_title(f"episodes per gripper x task ({c['episodes']} episodes, {c['frames']} frames)")
+    fig.colorbar(im, ax=ax, fraction=0.04)
+    bx.barh(range(len(grippers)), fails, color="tab:red")
+    bx.set_yticks(range(len(grippers)), [""] * len(grippers))
+    bx.invert_yaxis()
+    bx.set_xlim(0, max(100.0, *fails) if fails else 100.0)
+    bx.set_xlabel("failures (%)")
+    bx.set_title(f"failures {c['failures']} ({100 * c['failures'] / max(c['episodes'], 1):.1f} %)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 import pyarrow as pa
+from tqdm import tqdm
 
 from lerobot_gvla.miga.episodes import (
     atomic_write_table,
@@ -129,11 +130,13 @@ def tag_dataset(
     retag: bool = False,
     taxonomy: Taxonomy | None = None,
     gripper_description: str | None = None,
+    progress: bool = False,
 ) -> Path:
     """Tag every episode of the LeRobotDataset at ``root`` with one platform and gripper instance.
 
     ``gripper_description`` is the gripper-specific text stored per episode (default: the
     instance's taxonomy description); the LeRobot task of each episode is left as it is.
+    ``progress``: a progress bar (stderr) over the data files rewritten.
     """
     root = Path(root)
     taxonomy = taxonomy or default_taxonomy()
@@ -220,7 +223,8 @@ def tag_dataset(
         shutil.copytree(root / "meta", staging / "meta")
         per_episode: dict[str, dict[int, np.ndarray]] = {k: {} for k in (*values, SUBSTEP_KEY)}
         # data files
-        for path in sorted((root / "data").glob("*/*.parquet")):
+        data_paths = sorted((root / "data").glob("*/*.parquet"))
+        for path in tqdm(data_paths, desc="miga-tag: data files", unit="file", disable=not progress):
             rel = path.relative_to(root)
             table = read_parquet(path)
             ep = table.column("episode_index").to_numpy()

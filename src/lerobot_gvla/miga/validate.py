@@ -123,11 +123,13 @@ def validate_dataset(
     taxonomy: Taxonomy | None = None,
     check_data: bool = True,
     decode_videos: bool = True,
+    progress: bool = False,
 ) -> list[Problem]:
     """All problems found in the dataset at ``root`` (an empty list means it is valid).
 
     ``check_data=False`` reads no data file (metadata only); ``decode_videos=False`` keeps the
-    data checks but does not decode the videos.
+    data checks but does not decode the videos. ``progress``: progress bars (stderr) over the data
+    files read and the video files decoded.
     """
     root = Path(root)
     rep = _Report()
@@ -165,10 +167,12 @@ def validate_dataset(
         _check_episode_metadata(episodes, vocab, miga or {}, rep)
     frame_cols = None
     if check_data and episodes is not None:
-        frame_cols = _check_data(root, info, episodes, rep)
+        frame_cols = _check_data(root, info, episodes, rep, progress)
         if frame_cols is not None and vocab["vocabulary"] is not None:
             _check_frames(frame_cols, episodes, vocab, miga or {}, rep)
-        _check_videos(root, info, episodes, rep, frame_cols if decode_videos else None, decode_videos)
+        _check_videos(
+            root, info, episodes, rep, frame_cols if decode_videos else None, decode_videos, progress
+        )
     _check_stats(root, info, episodes, frame_cols, rep)
     return rep.problems
 
@@ -465,7 +469,11 @@ def _check_episode_metadata(episodes: list[dict], record: dict[str, Any], miga: 
                 rep.add(where, f"episode is marked successful but has failure_mode {fmode!r}")
 
 
-def _check_data(root: Path, info: dict, episodes: list[dict], rep: _Report) -> dict[str, np.ndarray] | None:
+def _check_data(
+    root: Path, info: dict, episodes: list[dict], rep: _Report, progress: bool = False
+) -> dict[str, np.ndarray] | None:
+    from tqdm import tqdm
+
     files = data_files(root)
     if not files:
         rep.add("data", "no data parquet file")
@@ -473,7 +481,7 @@ def _check_data(root: Path, info: dict, episodes: list[dict], rep: _Report) -> d
     features = info.get("features", {})
     wanted = [k for k in features if features[k].get("dtype") not in ("video", "image", "string")]
     cols: dict[str, list[np.ndarray]] = {k: [] for k in wanted}
-    for path in files:
+    for path in tqdm(files, desc="miga-validate: data files", unit="file", disable=not progress):
         rel = str(path.relative_to(root))
         try:
             names = pq.read_schema(path).names
@@ -635,7 +643,10 @@ def _check_videos(
     rep: _Report,
     frame_cols: dict[str, np.ndarray] | None = None,
     decode: bool = False,
+    progress: bool = False,
 ) -> None:
+    from tqdm import tqdm
+
     features = info.get("features", {})
     fps = info.get("fps") or 1
     video_path = info.get("video_path")
@@ -671,7 +682,8 @@ def _check_videos(
             by_file.setdefault(path, []).append(r)
         if not decode:
             continue
-        for path, rows in by_file.items():
+        bar = tqdm(by_file.items(), desc=f"miga-validate: decode {key}", unit="file", disable=not progress)
+        for path, rows in bar:
             _check_decoded(root, path, key, ft, rows, fps, ep_col, ts_col, rep)
 
 

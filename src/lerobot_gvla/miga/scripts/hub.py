@@ -1,7 +1,10 @@
 """``miga-hub --action=push|pull --repo_id=<hub id or folder> --root=...``.
 
 ``push`` validates the dataset first (as ``miga-validate``) and refuses an invalid one, exit 1,
-before any network call; ``--force=true`` pushes it anyway.
+before any network call; ``--force=true`` pushes it anyway. A hub push is LeRobot's
+``LeRobotDataset.push_to_hub`` (``--tags``, ``--license``, ``--push_videos``,
+``--upload_large_folder``, ``--revision`` as the branch) with the MiGA composition on the dataset
+card; ``pull`` restores a dataset that ``miga-validate`` accepts.
 """
 
 from __future__ import annotations
@@ -25,6 +28,12 @@ class HubConfig:
     revision: str | None = None
     # push a dataset that miga-validate rejects (by default it is refused, exit 1)
     force: bool = False
+    # push to the hub (LeRobot's LeRobotDataset.push_to_hub): extra dataset-card tags, the card's
+    # license, whether videos/ is uploaded, and huggingface_hub's upload_large_folder for big datasets
+    tags: list[str] | None = None
+    license: str | None = "apache-2.0"
+    push_videos: bool = True
+    upload_large_folder: bool = False
 
 
 def _body(cfg: HubConfig) -> int:
@@ -36,7 +45,15 @@ def _body(cfg: HubConfig) -> int:
     if cfg.action == "push":
         try:
             where = push_dataset(
-                cfg.root, cfg.repo_id, private=cfg.private, branch=cfg.revision, force=cfg.force
+                cfg.root,
+                cfg.repo_id,
+                private=cfg.private,
+                branch=cfg.revision,
+                force=cfg.force,
+                tags=cfg.tags,
+                license=cfg.license,
+                push_videos=cfg.push_videos,
+                upload_large_folder=cfg.upload_large_folder,
             )
         except InvalidDatasetError as err:
             print(

@@ -1,4 +1,5 @@
-"""``miga-info --repo_id=... --root=...``: episodes per gripper x task, failure share, sub-steps, frames."""
+"""``miga-info --repo_id=... --root=... [--plot=composition.png]``: episodes per gripper x task,
+failure share, sub-steps, frames (as tables, JSON, and optionally a PNG plot)."""
 
 from __future__ import annotations
 
@@ -17,13 +18,20 @@ class InfoConfig:
     root: Path | None = None
     # print the counts as JSON instead of tables
     json: bool = False
+    # also write a PNG plot of the composition (episodes per gripper x task, failure shares)
+    plot: Path | None = None
 
 
 def _body(cfg: InfoConfig) -> int:
     from lerobot_gvla.miga.hub import resolve_root
-    from lerobot_gvla.miga.info import composition, format_composition
+    from lerobot_gvla.miga.info import composition, format_composition, plot_composition
+    from lerobot_gvla.miga.schema import MigaFormatError
 
+    if cfg.plot is not None and Path(cfg.plot).suffix.lower() != ".png":
+        raise MigaFormatError(f"--plot={cfg.plot}: the plot is a PNG file, name it <something>.png")
     c = composition(resolve_root(cfg.repo_id, cfg.root))
+    if cfg.plot is not None:
+        print(f"plot: {plot_composition(c, cfg.plot)}", file=sys.stderr)
     if cfg.json:
         c = {**c, "cells": [{"gripper": g, "task": t, "episodes": n} for (g, t), n in c["cells"].items()]}
         print(json.dumps(c, indent=2))

@@ -32,7 +32,7 @@ def _body(cfg: MergeConfig) -> int:
 
     if not cfg.sources or cfg.root is None or not cfg.repo_id:
         raise MigaFormatError("--repo_id, --root and --sources are required")
-    out = aggregate_miga([Path(s) for s in cfg.sources], cfg.repo_id, cfg.root)
+    out = aggregate_miga([Path(s) for s in cfg.sources], cfg.repo_id, cfg.root, progress=sys.stderr.isatty())
     print(f"merged {len(cfg.sources)} datasets into {out}")
     if cfg.validate:
         problems = validate_dataset(out)

@@ -56,6 +56,7 @@ def _body(cfg: TagConfig) -> int:
         success=cfg.success,
         retag=cfg.retag,
         gripper_description=cfg.gripper_description,
+        progress=sys.stderr.isatty(),
     )
     print(f"{root}: tagged with platform {cfg.platform}, gripper {cfg.gripper}")
     if cfg.push_to:

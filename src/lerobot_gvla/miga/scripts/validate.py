@@ -33,7 +33,9 @@ def _body(cfg: ValidateConfig) -> int:
     from lerobot_gvla.miga.validate import validate_dataset
 
     root = resolve_root(cfg.repo_id, cfg.root)
-    problems = validate_dataset(root, check_data=cfg.check_data, decode_videos=not cfg.quick)
+    problems = validate_dataset(
+        root, check_data=cfg.check_data, decode_videos=not cfg.quick, progress=sys.stderr.isatty()
+    )
     if problems:
         print(f"{root}: {len(problems)} problem(s)")
         for p in problems:

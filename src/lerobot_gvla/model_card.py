@@ -1,0 +1,197 @@
+"""The model card (README.md) of a gvla checkpoint.
+
+LeRobot's own model card (its template, the training and dataset sections) with what a gvla user
+needs on top: the base model (the backbone checkpoint the run started from), the gripper
+vocabulary and the grippers the checkpoint was trained on, the gripper it assumes when an
+observation carries none, the cameras the policy actually reads (depth streams of a MiGA dataset
+stay out), the rollout command and the fine-tune habit (``--policy.path=<this checkpoint>``); and a
+warning when a ``backbone_size=full`` model started from random weights.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from pathlib import Path
+from typing import Any
+
+logger = logging.getLogger(__name__)
+
+RANDOM_WEIGHTS_WARNING = (
+    "backbone_size='full' with no pretrained_backbone, no init_from and no pretrained_path: the "
+    "backbone starts from random weights, which needs far more data and steps than fine-tuning; set "
+    "--policy.pretrained_backbone=lerobot/pi05_base (or lerobot/pi0_base for backbone=pi0), "
+    "--policy.init_from=<gvla checkpoint> or --policy.path=<gvla checkpoint>"
+)
+
+DEFAULT_BACKBONE_CHECKPOINTS = {"pi05": "lerobot/pi05_base", "pi0": "lerobot/pi0_base"}
+
+
+def random_weights_warning(config: Any) -> str | None:
+    """The warning text when ``config`` trains a full-size backbone from random weights, else None."""
+    if getattr(config, "backbone_size", None) != "full":
+        return None
+    if config.pretrained_backbone or config.init_from or config.pretrained_path:
+        return None
+    return RANDOM_WEIGHTS_WARNING
+
+
+def _is_hub_id(name: str | os.PathLike | None) -> bool:
+    if not name:
+        return False
+    s = str(name)
+    return s.count("/") == 1 and not s.startswith((".", "/", "~")) and not Path(s).exists()
+
+
+def base_model(config: Any) -> str | None:
+    """Where the weights came from: ``init_from``, ``pretrained_backbone`` or ``pretrained_path``."""
+    for name in (config.init_from, config.pretrained_backbone, config.pretrained_path):
+        if name:
+            return str(name)
+    return None
+
+
+def used_cameras(config: Any) -> list[str]:
+    """The camera features the policy reads (RGB; no depth, no padding ``empty_camera_*``)."""
+    return [k for k in (config.image_features or {}) if ".empty_camera_" not in k]
+
+
+def dropped_streams(config: Any, dataset_meta: Any | None) -> list[str]:
+    """Visual streams of the dataset that the policy does not read (a MiGA dataset's depth maps)."""
+    if dataset_meta is None:
+        return []
+    used = set(config.image_features or {})
+    return [k for k in getattr(dataset_meta, "camera_keys", []) if k not in used]
+
+
+def _camera_spec(cameras: list[str]) -> str:
+    """``--robot.cameras`` entries (OpenCV, 640x480 at 30 fps) for the policy's camera names."""
+    names = [c.split(".")[-1] for c in cameras] or ["front"]
+    return ", ".join(
+        f"{n}: {{type: opencv, index_or_path: {i}, width: 640, height: 480, fps: 30}}"
+        for i, n in enumerate(names)
+    )
+
+
+def _grippers_table(grippers: list[dict[str, str]]) -> str:
+    rows = ["| platform | type | instance |", "|---|---|---|"]
+    rows += [f"| {g['platform']} | {g['type']} | {g['instance']} |" for g in grippers]
+    return "\n".join(rows)
+
+
+def gvla_card_section(
+    config: Any,
+    dataset_repo_id: str | None = None,
+    dataset_meta: Any | None = None,
+    checkpoint: str | None = None,
+) -> str:
+    """The gvla part of the card as Markdown (``checkpoint``: the name users pass as ``--policy.path``)."""
+    ckpt = checkpoint or getattr(config, "repo_id", None) or "<this checkpoint>"
+    data = dataset_repo_id or "<your MiGA dataset>"
+    parts = ["## GVLA", ""]
+    warning = random_weights_warning(config)
+    if warning is not None:
+        parts += [f"> **Warning:** {warning}.", ""]
+    source = base_model(config)
+    parts.append(
+        f"- **Backbone:** {config.backbone} ({config.backbone_size}); "
+        + (f"**base model:** `{source}`" if source else "**base model:** none (random initial weights)")
+    )
+    parts.append(f"- **Gripper tokenizer:** `{config.gripper_tokenizer}`; train mode `{config.train_mode}`")
+    cams = used_cameras(config)
+    dropped = dropped_streams(config, dataset_meta)
+    parts.append(
+        "- **Cameras used:** "
+        + (", ".join(f"`{c}`" for c in cams) or "none")
+        + (f" (not read: {', '.join(f'`{d}`' for d in dropped)})" if dropped else "")
+    )
+    vocab = config.gripper_vocabulary or {}
+    if vocab:
+        parts += ["", "### Gripper vocabulary", ""]
+        types = config.gripper_instance_types or {}
+        parts.append(f"- platforms: {', '.join(vocab.get('platform', []))}")
+        parts.append(f"- types: {', '.join(vocab.get('type', []))}")
+        parts.append(
+            "- instances: " + ", ".join(f"{n} ({types.get(n, '?')})" for n in vocab.get("instance", []))
+        )
+    parts += ["", "### Trained grippers", ""]
+    if config.trained_grippers:
+        parts.append(_grippers_table(config.trained_grippers))
+    else:
+        parts.append("Not recorded.")
+    fixed = config.fixed_gripper
+    parts += ["", "### Running it", ""]
+    if fixed:
+        parts.append(
+            f"Observations without `observation.gripper.*` (a real robot) run as the gripper "
+            f"`{fixed['platform']}` / `{fixed['type']}` / `{fixed['instance']}` (`fixed_gripper`); "
+            "no extra flag is needed."
+        )
+    else:
+        parts.append(
+            "Observations without `observation.gripper.*` (a real robot) need the gripper: add "
+            "`--policy.fixed_gripper='{platform: ..., type: ..., instance: ...}'`."
+        )
+    parts += [
+        "",
+        "```bash",
+        "lerobot-rollout --strategy.type=base \\",
+        f"  --policy.path={ckpt} \\",
+        "  --robot.type=so101_follower --robot.port=/dev/ttyACM0 \\",
+        f'  --robot.cameras="{{ {_camera_spec(cams)} }}" \\',
+        '  --task="<the task>" --duration=60',
+        "```",
+        "",
+        "The camera names of `--robot.cameras` must be the ones above (without `observation.images.`).",
+        "",
+        "### Fine-tuning it",
+        "",
+        "```bash",
+        f"lerobot-train --policy.path={ckpt} --dataset.repo_id={data} --steps=20000",
+        "# a gripper it does not know yet: a new run that starts from these weights",
+        f"lerobot-train --policy.type=gvla --policy.init_from={ckpt} \\",
+        "  --policy.adapt_instances='[my_gripper:parallel_jaw]' --dataset.repo_id=<its dataset>",
+        "```",
+    ]
+    return "\n".join(parts) + "\n"
+
+
+def gvla_model_card(
+    policy: Any,
+    dataset_repo_id: str | None,
+    license: str | None = None,
+    tags: list[str] | None = None,
+    cfg: Any | None = None,
+    dataset_meta: Any | None = None,
+    checkpoint: str | None = None,
+):
+    """LeRobot's model card for ``policy`` with the gvla section; a ``huggingface_hub.ModelCard``."""
+    from importlib.resources import files
+
+    from huggingface_hub import ModelCard, ModelCardData
+    from lerobot.policies.pretrained import _build_card_context
+
+    config = policy.config
+    source = base_model(config)
+    hub_source = source if _is_hub_id(source) else None
+    card_data = ModelCardData(
+        license=license or "apache-2.0",
+        library_name="lerobot",
+        pipeline_tag="robotics",
+        tags=sorted(set(tags or []) | {"robotics", "lerobot", "gvla", "multi-gripper"}),
+        model_name="gvla",
+        datasets=dataset_repo_id,
+        base_model=hub_source,
+    )
+    context = _build_card_context(cfg, dataset_meta, config.input_features, config.output_features)
+    context["cameras"] = [k.split(".")[-1] for k in used_cameras(config)]
+    context["policy_repo_id"] = checkpoint or getattr(config, "repo_id", None)
+    context["base_model"] = hub_source
+    template = (
+        files("lerobot.templates").joinpath("lerobot_modelcard_template.md").read_text(encoding="utf-8")
+    )
+    card = ModelCard.from_template(card_data, template_str=template, **context)
+    card.text = (
+        card.text.rstrip() + "\n\n" + gvla_card_section(config, dataset_repo_id, dataset_meta, checkpoint)
+    )
+    return card
