@@ -271,5 +271,8 @@ def test_dropped_vocabulary_entry_names_the_entry(tmp_path):
         if step.get("registry_name") == "gvla_gripper_processor":
             step["config"]["model_vocabulary"]["instance"].remove("robotiq_2f85")
     path.write_text(json.dumps(raw))
-    with pytest.raises(GripperVocabularyError, match=r"model\.safetensors.*8 instance.*config\.json.*7"):
+    n = len(default_taxonomy().instance_names)  # the checkpoint's vocabulary is the whole taxonomy
+    with pytest.raises(
+        GripperVocabularyError, match=rf"model\.safetensors.*{n} instance.*config\.json.*{n - 1}"
+    ):
         GVLAPolicy.from_pretrained(ckpt)
