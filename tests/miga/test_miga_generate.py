@@ -59,7 +59,13 @@ def _stored(root: Path, repo_id: str):
     return [(e.task_name, e.platform, e.instance, e.seed) for e in meta.episodes]
 
 
+def _completions(parts: Path) -> set[str]:
+    folder = parts / "logs" / "generate" / "completions"
+    return {p.name for p in folder.iterdir()} if folder.is_dir() else set()
+
+
 def test_kill_midway_then_resume(tmp_path):
+    """SIGKILL the whole run (driver and both workers) mid-shard; the same command resumes."""
     root = tmp_path / "killed"
     parts = parts_dir_for(root)
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "MIGA_GENERATE_TEST_DELAY_S": "0.15"}
@@ -80,33 +86,44 @@ def test_kill_midway_then_resume(tmp_path):
         start_new_session=True,
     )
     try:
-        deadline = time.time() + 180
-        while time.time() < deadline:  # kill as soon as some parts are complete, others are not
-            done = [p for p in parts.glob("part-*") if not p.name.endswith(".tmp")] if parts.exists() else []
-            if len(done) >= 2:
+        deadline = time.time() + 240
+        while time.time() < deadline:  # kill once some shards are complete and others are being written
+            writing = list((parts / "shards").glob("*.tmp")) if parts.exists() else []
+            if len(_completions(parts)) >= 2 and writing:
                 break
             assert proc.poll() is None, "generation ended before it could be interrupted"
-            time.sleep(0.2)
+            time.sleep(0.1)
         else:
-            pytest.fail("no part completed in time")
+            pytest.fail("no shard completed in time")
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
     assert not root.exists()
-    kept = {p.name: p.stat().st_mtime_ns for p in parts.glob("part-*") if not p.name.endswith(".tmp")}
-    assert 2 <= len(kept) < 8
+    done = _completions(parts)
+    assert 2 <= len(done) < 8
+    kept = {
+        str(p.relative_to(parts)): p.stat().st_mtime_ns
+        for name in done
+        for p in (parts / "shards" / f"shard-{name}").rglob("*")
+        if p.is_file()
+    }
+    assert kept
 
-    # re-run the same command: keeps the complete parts, redoes the rest, merges
+    # re-run the same command: keeps the finished shards, redoes the rest, merges
     assert generate_main([*GEN_ARGS, "--root", str(root), "--num_workers", "0", "--keep_parts", "true"]) == 0
-    for name, mtime in kept.items():
-        assert (parts / name).stat().st_mtime_ns == mtime, f"{name} was regenerated"
+    for name in done:
+        for p in (parts / "shards" / f"shard-{name}").rglob("*"):
+            if p.is_file():
+                assert p.stat().st_mtime_ns == kept[str(p.relative_to(parts))], (
+                    f"shard {name} was regenerated"
+                )
     assert validate_dataset(root) == []
     stored = _stored(root, "test/killed")
     expected = _expected_seeds(
         ["SyntheticLift", "SyntheticStack"], ["ur10"], ["franka_hand", "ur10_suction_cup"], 2, 5
     )
     assert len(stored) == len(expected) == 8 and set(stored) == expected  # every episode, once
-    assert not list(parts.glob("*.tmp")) and leftovers(tmp_path, "killed") == []
+    assert not list((parts / "shards").glob("*.tmp")) and leftovers(tmp_path, "killed") == []
 
     # a third run has nothing to do
     assert generate_main([*GEN_ARGS, "--root", str(root), "--num_workers", "0"]) == 0
@@ -183,6 +200,9 @@ def test_plan_errors_are_clear_and_early(tmp_path, capsys):
         (["--tasks", "[NoSuchTask]"], "unknown synthetic task 'NoSuchTask'"),
         (["--source", "magic"], "unknown --source 'magic'"),
         (["--shard_index", "3", "--num_shards", "2"], "--shard_index must be in [0, --num_shards)"),
+        (["--shard_index", "0"], "give --num_shards with --shard_index"),
+        (["--root", str(tmp_path / "s-{shard_index}")], "--root contains {shard_index} but no --shard_index"),
+        (["--num_shards", "9"], "--num_shards=9 needs between 1 and the plan's 8 parts"),
         (["--failure_rate", "1.5"], "--failure_rate must be in [0, 1)"),
     ):
         assert generate_main([*GEN_ARGS, "--root", str(root), *extra]) == 2

@@ -1,35 +1,37 @@
 """``miga-generate``: experts x tasks x grippers x platforms into a MiGA dataset, resumably.
 
-Work is cut into *parts*: a part is a run of consecutive episodes of one cell (task, platform,
-gripper), written by one worker process as a small, independent MiGA dataset in
-``<root>.miga-parts/<part id>`` (written under ``<part id>.tmp`` and renamed when complete). When
-every part of the shard exists, the parts are merged in plan order into ``<root>`` through LeRobot's
-aggregation (:func:`lerobot_gvla.miga.aggregate.aggregate_miga`) and the parts folder is removed.
+The plan (tasks x platforms x grippers x episodes) is cut into *parts*, runs of consecutive
+episodes of one cell (task, platform, gripper), and the parts into *shards*: contiguous runs of
+parts, each one task of a datatrove executor (:mod:`lerobot_gvla.miga.executors`: local worker
+processes, a Slurm job array or a Ray cluster). A shard task writes its episodes as one
+independent MiGA dataset in ``<root>.miga-parts/shards/shard-NNNNN`` (staged in ``...tmp`` and
+renamed when complete); datatrove records the task as complete in ``<root>.miga-parts/logs``.
+A final stage merges the shards in plan order into ``<root>`` through LeRobot's aggregation
+(:func:`lerobot_gvla.miga.aggregate.aggregate_miga`), validates the result and removes the
+work folder.
 
-* Interrupted, a re-run with the same flags keeps every complete part, discards the unfinished
-  ones and writes the rest: no episode is lost once its part is complete, none is duplicated.
-* ``num_shards`` / ``shard_index`` select every ``num_shards``-th part, so each shard (a SLURM
-  array task, a job of any scheduler) produces an independent dataset; merge the shards with
-  ``python -m lerobot_gvla.miga.scripts.merge`` (docs/multi_machine_generation.md).
-* Seeds derive from (seed, cell, episode number), so the data do not depend on the number of
-  workers, shards or parts.
+* Interrupted, a re-run with the same flags skips every shard datatrove recorded as complete,
+  redoes the others and merges: no episode is lost or duplicated.
+* ``shard_index`` restricts a run to one shard, written as an independent dataset into
+  ``root`` (the manual recipe for schedulers datatrove does not drive); merge such shards with
+  ``miga-merge``.
+* Seeds derive from (seed, cell, episode number) and the failure demonstrations are drawn over
+  the whole plan, and shards are contiguous: the merged dataset does not depend on the number of
+  shards, workers or the executor, episode for episode and frame for frame.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import hashlib
 import json
 import logging
-import multiprocessing as mp
 import os
-import queue as queue_mod
 import shutil
 import time
 import zlib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -43,6 +45,9 @@ from lerobot_gvla.miga.sources import (
     make_source,
 )
 from miga_taxonomy import TaxonomyError, default_taxonomy
+
+if TYPE_CHECKING:
+    from lerobot_gvla.miga.executors import ExecutorOptions
 
 logger = logging.getLogger(__name__)
 
@@ -61,8 +66,10 @@ class GenerationPlan:
     failure_rate: float = 0.05
     seed: int = 0
     episodes_per_part: int = 10
-    num_shards: int = 1
-    shard_index: int = 0
+    #: number of shards (executor tasks); 0: one shard per part
+    num_shards: int = 0
+    #: run only this shard, as an independent dataset (``None``: every shard, merged)
+    shard_index: int | None = None
     source: str = "expert"
     source_options: dict[str, Any] = field(default_factory=dict)
     max_retries: int = 2
@@ -113,9 +120,14 @@ def check_plan(plan: GenerationPlan) -> None:
         raise MigaFormatError(f"--episodes_per_part must be positive, got {plan.episodes_per_part}")
     if not 0.0 <= plan.failure_rate < 1.0:
         raise MigaFormatError(f"--failure_rate must be in [0, 1), got {plan.failure_rate}")
-    if plan.num_shards <= 0 or not 0 <= plan.shard_index < plan.num_shards:
+    if plan.num_shards < 0:
+        raise MigaFormatError(
+            f"--num_shards must be 0 (one shard per part) or positive, got {plan.num_shards}"
+        )
+    if plan.shard_index is not None and not 0 <= plan.shard_index < plan.num_shards:
         raise MigaFormatError(
             f"--shard_index must be in [0, --num_shards) = [0, {plan.num_shards}), got {plan.shard_index}"
+            + (" (give --num_shards with --shard_index)" if plan.num_shards == 0 else "")
         )
     from lerobot_gvla.miga.writer import resolve_vcodec
 
@@ -156,8 +168,20 @@ def make_parts(plan: GenerationPlan, cells: list[Cell]) -> list[Part]:
     return parts
 
 
-def shard_parts(plan: GenerationPlan, parts: list[Part]) -> list[Part]:
-    return [p for p in parts if p.number % plan.num_shards == plan.shard_index]
+def shard_bounds(num_parts: int, num_shards: int) -> list[tuple[int, int]]:
+    """``[start, stop)`` part ranges of each shard: contiguous, sizes differing by at most one."""
+    if not 0 < num_shards <= num_parts:
+        raise MigaFormatError(
+            f"--num_shards={num_shards} needs between 1 and the plan's {num_parts} parts "
+            f"(lower --num_shards or --episodes_per_part, or give --num_shards=0 for one shard per part)"
+        )
+    return [(i * num_parts // num_shards, (i + 1) * num_parts // num_shards) for i in range(num_shards)]
+
+
+def shard_parts(plan: GenerationPlan, parts: list[Part], index: int) -> list[Part]:
+    """The parts of shard ``index`` (``plan.num_shards`` resolved, > 0)."""
+    start, stop = shard_bounds(len(parts), plan.num_shards)[index]
+    return parts[start:stop]
 
 
 def _rank(*parts: object) -> int:
@@ -187,29 +211,34 @@ def failure_flags(plan: GenerationPlan, cells: list[Cell]) -> dict[tuple[str, in
 
 
 def parts_dir_for(root: Path) -> Path:
+    """The work folder of a generation into ``root``: plan, executor logs, shard datasets."""
     return root.parent / f"{root.name}.miga-parts"
 
 
-# --- worker side ----------------------------------------------------------------------------------
-_WORKER: dict[str, Any] = {}
+def shard_dir(parts_dir: str | os.PathLike, index: int) -> Path:
+    return Path(parts_dir) / "shards" / f"shard-{index:05d}"
 
 
-def _init_worker(progress_queue, plan_dict: dict[str, Any], quiet: bool = False) -> None:
-    if quiet:
-        from lerobot_gvla.miga.scripts._common import quiet_codecs
-
-        quiet_codecs()
-    _WORKER["queue"] = progress_queue
-    _WORKER["plan"] = GenerationPlan(**plan_dict)
-    _WORKER["source"] = None
-    if os.environ.get("MIGA_GENERATE_TEST_DELAY_S"):  # used by the kill-and-resume test
-        _WORKER["delay"] = float(os.environ["MIGA_GENERATE_TEST_DELAY_S"])
+def logs_dir(parts_dir: str | os.PathLike, stage: str) -> Path:
+    """datatrove's logging folder of ``stage`` (``generate``, ``aggregate``): completions, logs, stats."""
+    return Path(parts_dir) / "logs" / stage
 
 
-def _report(kind: str, value: int = 1) -> None:
-    q = _WORKER.get("queue")
-    if q is not None:
-        q.put((kind, value))
+def _shard_complete(path: Path) -> bool:
+    return (path / "meta" / "miga.json").is_file()
+
+
+# --- shard side (an executor task) ---------------------------------------------------------------
+#: per-process cache: one episode source (and its simulator) serves every shard a worker runs
+_SOURCES: dict[str, Any] = {}
+
+
+def _source_for(plan: GenerationPlan):
+    key = json.dumps([plan.source, plan.source_options], sort_keys=True, default=str)
+    if key not in _SOURCES:
+        _SOURCES.clear()
+        _SOURCES[key] = make_source(plan.source, **plan.source_options)
+    return _SOURCES[key]
 
 
 def plan_layout(source, cells: list[Cell]) -> tuple[SourceLayout, dict[str, int]]:
@@ -245,29 +274,56 @@ def _pad(values, width: int | None):
     return np.pad(v, (0, width - v.size)) if v.size < width else v
 
 
-def run_part(
-    part: Part,
-    parts_dir: str,
-    failures: dict[int, bool],
-    vocabulary: dict[str, list[str]],
-    layout: SourceLayout,
-    env_dims: dict[str, int],
-    substep_vocabulary: list[str] | None = None,
-) -> dict:
-    """Write one part as an independent MiGA dataset (in a worker process or inline)."""
+@dataclass
+class ShardJob:
+    """Everything a shard task needs, computed once by the driver (picklable, no source object)."""
+
+    plan: dict[str, Any]
+    parts_dir: str
+    parts: list[Part]
+    bounds: list[tuple[int, int]]
+    layout: SourceLayout
+    env_dims: dict[str, int]
+    vocabulary: dict[str, list[str]]
+    substep_vocabulary: list[str]
+    #: failure-demonstration flags of every planned episode: ``{cell key: [bool per episode]}``
+    failures: dict[str, list[bool]]
+
+    @property
+    def num_shards(self) -> int:
+        return len(self.bounds)
+
+    def shard(self, index: int) -> list[Part]:
+        start, stop = self.bounds[index]
+        return self.parts[start:stop]
+
+
+def write_shard(job: ShardJob, index: int) -> dict[str, Any]:
+    """Write shard ``index`` of ``job`` as one MiGA dataset in ``shards/shard-NNNNN``.
+
+    Idempotent: a shard folder that is already complete (a task killed after writing it but before
+    its completion was recorded) is kept as it is; an unfinished ``.tmp`` staging is discarded.
+    """
     from lerobot_gvla.miga.writer import MigaDatasetWriter
 
-    plan: GenerationPlan = _WORKER["plan"]
-    if _WORKER.get("source") is None:
-        _WORKER["source"] = make_source(plan.source, **plan.source_options)
-    source = _WORKER["source"]
-    final = Path(parts_dir) / part.id
-    tmp = Path(parts_dir) / f"{part.id}.tmp"
+    plan = GenerationPlan(**job.plan)
+    parts = job.shard(index)
+    final = shard_dir(job.parts_dir, index)
+    tmp = final.with_name(f"{final.name}.tmp")
+    if _shard_complete(final):
+        logger.info("%s is already complete: kept", final)
+        return {"shard": index, "episodes": 0, "frames": 0, "seconds": 0.0, "cpu_seconds": 0.0}
+    shutil.rmtree(final, ignore_errors=True)
     shutil.rmtree(tmp, ignore_errors=True)
-    # every part uses the whole taxonomy's vocabularies: parts (and shards) have identical features
-    info = MigaInfo.for_vocabulary(vocabulary, substep_vocabulary)
+    tmp.parent.mkdir(parents=True, exist_ok=True)
+    source = _source_for(plan)
+    layout = job.layout
+    # every shard uses the whole taxonomy's vocabularies: shards have identical features
+    info = MigaInfo.for_vocabulary(job.vocabulary, job.substep_vocabulary)
     if layout.env_state_dim:
-        info.environment_state_dims = dict(env_dims)
+        info.environment_state_dims = dict(job.env_dims)
+    delay = float(os.environ.get("MIGA_GENERATE_TEST_DELAY_S") or 0)  # the kill-and-resume test
+    t0, c0 = time.time(), time.process_time()
     writer = MigaDatasetWriter(
         plan.repo_id,
         final,
@@ -283,62 +339,70 @@ def run_part(
         encoder_threads=1,
         staging=tmp,
     )
-    t0, frames, n_fail = time.time(), 0, 0
+    frames = episodes = n_fail = 0
+    opened: Cell | None = None
     try:
-        source.open(part.cell)
-        for k in range(part.start, part.stop):
-            inject = failures[k]
-            for attempt in range(plan.max_retries + 1):
-                spec = EpisodeSpec(
-                    part.cell, k, episode_seed(plan.seed, part.cell, k, attempt), inject, attempt
-                )
-                ep = source.episode(spec)
-                h = ep.header
-                for name, desc in h.substep_descriptions.items():  # an unknown label fails here
-                    writer.info.add_substep(name, desc)
-                writer.begin_episode(
-                    platform=part.cell.platform,
-                    instance=part.cell.gripper,
-                    task=h.instruction,
-                    task_name=h.task_name,
-                    category=h.category if h.category in _categories() else "other",
-                    strategy=h.strategy,
-                    seed=spec.seed,
-                    gripper_description=h.gripper_description,
-                )
-                n = 0
-                for fr in ep.frames():
-                    writer.add_frame(
-                        state=fr.state,
-                        action=fr.action,
-                        substep=fr.substep,
-                        images=fr.images,
-                        depth=fr.depth,
-                        environment_state=_pad(fr.environment_state, layout.env_state_dim),
-                    )
-                    n += 1
-                    if _WORKER.get("delay"):
-                        time.sleep(_WORKER["delay"])
-                unintended = not ep.success and not inject
-                if unintended and attempt < plan.max_retries:
-                    writer.abort_episode()  # retry with the next derived seed
-                    continue
-                writer.end_episode(success=ep.success, failure_mode=ep.failure_mode if not ep.success else "")
-                frames += n
-                n_fail += int(not ep.success)
-                _report("episode")
-                break
-        writer.commit(provenance={"part": asdict(part) | {"cell": asdict(part.cell)}})
+        for part in parts:
+            if part.cell != opened:
+                source.open(part.cell)
+                opened = part.cell
+            flags = job.failures[part.cell.key]
+            for k in range(part.start, part.stop):
+                n = _write_episode(writer, source, plan, part.cell, k, flags[k], layout, delay)
+                frames += n[0]
+                n_fail += n[1]
+                episodes += 1
+        writer.commit(provenance={"shard": {"index": index, "parts": [p.id for p in parts]}})
     except BaseException:
         writer.abort()
         raise
     return {
-        "part": part.id,
-        "episodes": part.stop - part.start,
+        "shard": index,
+        "episodes": episodes,
         "frames": frames,
         "failures": n_fail,
         "seconds": time.time() - t0,
+        "cpu_seconds": time.process_time() - c0,
     }
+
+
+def _write_episode(writer, source, plan: GenerationPlan, cell: Cell, k: int, inject: bool, layout, delay):
+    """Episode ``k`` of ``cell`` (retried with derived seeds when it fails unasked): (frames, failed)."""
+    for attempt in range(plan.max_retries + 1):
+        spec = EpisodeSpec(cell, k, episode_seed(plan.seed, cell, k, attempt), inject, attempt)
+        ep = source.episode(spec)
+        h = ep.header
+        for name, desc in h.substep_descriptions.items():  # an unknown label fails here
+            writer.info.add_substep(name, desc)
+        writer.begin_episode(
+            platform=cell.platform,
+            instance=cell.gripper,
+            task=h.instruction,
+            task_name=h.task_name,
+            category=h.category if h.category in _categories() else "other",
+            strategy=h.strategy,
+            seed=spec.seed,
+            gripper_description=h.gripper_description,
+        )
+        n = 0
+        for fr in ep.frames():
+            writer.add_frame(
+                state=fr.state,
+                action=fr.action,
+                substep=fr.substep,
+                images=fr.images,
+                depth=fr.depth,
+                environment_state=_pad(fr.environment_state, layout.env_state_dim),
+            )
+            n += 1
+            if delay:
+                time.sleep(delay)
+        if not ep.success and not inject and attempt < plan.max_retries:
+            writer.abort_episode()  # retry with the next derived seed
+            continue
+        writer.end_episode(success=ep.success, failure_mode=ep.failure_mode if not ep.success else "")
+        return n, int(not ep.success)
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def _categories():
@@ -347,26 +411,77 @@ def _categories():
     return TASK_CATEGORIES
 
 
-# --- driver ------------------------------------------------------------------------------------
-def _completed_parts(parts_dir: Path) -> set[str]:
-    done = set()
-    if parts_dir.is_dir():
-        for p in parts_dir.iterdir():
-            complete = (p / "meta" / "miga.json").is_file()
-            if p.is_dir() and p.name.startswith("part-") and not p.name.endswith(".tmp") and complete:
-                done.add(p.name)
-    return done
+# --- final stage ----------------------------------------------------------------------------------
+def _root_digest(root: Path) -> str | None:
+    try:
+        return read_miga_info(root).provenance.get("generation", {}).get("digest")
+    except MigaFormatError:
+        return None
 
 
-def _clean_stale(root: Path, parts_dir: Path) -> None:
-    from lerobot_gvla.miga.writer import clean_stale_staging
+def finish(
+    job: ShardJob,
+    root: str | os.PathLike,
+    ranks: list[int],
+    *,
+    digest: str,
+    keep_parts: bool = False,
+    validate: bool = True,
+) -> Path:
+    """Merge shards ``ranks`` (in this order) into ``root`` and validate it.
 
-    clean_stale_staging(root, ("aggregate", "reconcile"))
-    if parts_dir.is_dir():
-        for p in parts_dir.glob("*.tmp"):
-            shutil.rmtree(p, ignore_errors=True)
+    Unless ``keep_parts``, the shards, their results and completion records and the plan file are
+    removed afterwards (only the executors' logs are left in the work folder).
+    """
+    from lerobot_gvla.miga.aggregate import aggregate_miga
+    from lerobot_gvla.miga.validate import validate_dataset
+
+    root, parts_dir = Path(root), Path(job.parts_dir)
+    if root.exists() and any(root.iterdir()):
+        if _root_digest(root) != digest:
+            raise MigaFormatError(
+                f"{root} appeared during generation and is not this plan's; not touching it"
+            )
+        logger.info("%s is already merged", root)
+    else:
+        missing = [i for i in ranks if not _shard_complete(shard_dir(parts_dir, i))]
+        if missing:
+            raise MigaFormatError(
+                f"shards {missing[:5]} are missing after generation (logs: {logs_dir(parts_dir, 'generate')}); "
+                f"re-run the same command to resume"
+            )
+        if root.is_dir():
+            root.rmdir()  # the merge renames the finished dataset into place
+        n_parts = sum(len(job.shard(i)) for i in ranks)
+        prov = {"generation": {"digest": digest, "plan": job.plan, "parts": n_parts, "shards": len(ranks)}}
+        aggregate_miga(
+            [(job.plan["repo_id"], shard_dir(parts_dir, i)) for i in ranks],
+            job.plan["repo_id"],
+            root,
+            provenance=prov,
+            record_sources=False,
+        )
+    if validate:
+        problems = validate_dataset(root)
+        if problems:
+            shown = "; ".join(map(str, problems[:3]))
+            raise MigaFormatError(
+                f"{root} was merged but does not validate ({len(problems)} problems: {shown}); "
+                f"the shards are kept in {parts_dir}"
+            )
+    if not keep_parts:
+        # the data and the completion records go; the executors' logs stay for the driver to remove
+        # (a Slurm merge job is still writing its own log there)
+        for name in ("shards", "results", "logs/generate", PLAN_FILE):
+            path = parts_dir / name
+            if path.is_dir():
+                shutil.rmtree(path, ignore_errors=True)
+            elif path.exists():
+                path.unlink()
+    return root
 
 
+# --- driver ---------------------------------------------------------------------------------------
 def generate(
     plan: GenerationPlan,
     root: str | os.PathLike,
@@ -375,48 +490,52 @@ def generate(
     keep_parts: bool = False,
     mp_start_method: str = "spawn",
     progress: bool = True,
+    executor: ExecutorOptions | None = None,
+    validate: bool = True,
 ) -> dict[str, Any]:
-    """Run (or resume) a generation plan into ``root``. Returns a summary."""
-    from tqdm import tqdm
+    """Run (or resume) a generation plan into ``root`` on ``executor``. Returns a summary.
+
+    ``executor`` defaults to the local one with ``num_workers`` processes (``0`` or ``1``: in this
+    process) and ``mp_start_method``. With Slurm the shard tasks and the final merge are submitted
+    as jobs and the summary says so (``status: submitted``); the other executors return when
+    ``root`` is merged (and, with ``validate``, validated). ``progress`` is accepted for callers of
+    the former worker pool: datatrove reports the tasks' progress in its own log lines.
+    """
+    from lerobot_gvla.miga.executors import ExecutorOptions, run_stages
 
     root = Path(root)
+    opts = executor or ExecutorOptions(num_workers=num_workers, start_method=mp_start_method)
     check_plan(plan)
+    opts.check(shard_index=plan.shard_index)
     source = make_source(plan.source, **plan.source_options)
-    cells = resolve_cells(plan, source)
-    parts = make_parts(plan, cells)
-    mine = shard_parts(plan, parts)
-    if not mine:
-        raise MigaFormatError(
-            f"shard {plan.shard_index} of {plan.num_shards} has no work: the plan has only {len(parts)} "
-            f"parts (lower --num_shards or --episodes_per_part)"
-        )
-    for cell_key, reason in plan.skipped.items():
-        logger.warning("skipping %s: %s", cell_key, reason)
-    digest = plan.digest()
-    parts_dir = parts_dir_for(root)
-
-    empty_root = root.is_dir() and not any(root.iterdir())
-    if root.exists() and not empty_root:
-        try:
-            done_digest = read_miga_info(root).provenance.get("generation", {}).get("digest")
-        except MigaFormatError:
-            done_digest = None
-        if done_digest != digest:
-            raise MigaFormatError(
-                f"{root} already exists and was not generated by this plan; choose another --root, or "
-                f"re-run with the flags that generated it to resume"
-            )
-        shutil.rmtree(parts_dir, ignore_errors=True)
-        logger.info("%s is already complete (plan %s): nothing to do", root, digest)
-        return {"root": str(root), "status": "complete", "new_episodes": 0}
-
-    from lerobot_gvla.miga.writer import ensure_writable_parent
-
-    ensure_writable_parent(root)
     try:
+        cells = resolve_cells(plan, source)
+        parts = make_parts(plan, cells)
+        plan.num_shards = plan.num_shards or len(parts)
+        bounds = shard_bounds(len(parts), plan.num_shards)
+        for cell_key, reason in plan.skipped.items():
+            logger.warning("skipping %s: %s", cell_key, reason)
+        digest = plan.digest()
+        parts_dir = parts_dir_for(root)
+
+        empty_root = root.is_dir() and not any(root.iterdir())
+        if root.exists() and not empty_root:
+            if _root_digest(root) != digest:
+                raise MigaFormatError(
+                    f"{root} already exists and was not generated by this plan; choose another --root, or "
+                    f"re-run with the flags that generated it to resume"
+                )
+            shutil.rmtree(parts_dir, ignore_errors=True)
+            logger.info("%s is already complete (plan %s): nothing to do", root, digest)
+            return {"root": str(root), "status": "complete", "new_episodes": 0}
+
+        from lerobot_gvla.miga.writer import clean_stale_staging, ensure_writable_parent
+
+        ensure_writable_parent(root)
         layout, env_dims = plan_layout(source, cells)  # env errors surface here, before any work
     finally:
         source.close()
+    opts.prepare()  # e.g. connects to the Ray cluster: an unreachable address fails before any work
     parts_dir.mkdir(parents=True, exist_ok=True)
     plan_path = parts_dir / PLAN_FILE
     if plan_path.exists():
@@ -429,107 +548,32 @@ def generate(
             )
     else:
         plan_path.write_text(json.dumps({"digest": digest, "plan": asdict(plan)}, indent=2, default=str))
-    _clean_stale(root, parts_dir)
+    clean_stale_staging(root, ("aggregate", "reconcile"))
 
-    done = _completed_parts(parts_dir)
-    todo = [p for p in mine if p.id not in done]
     flags = failure_flags(plan, cells)
     tax = default_taxonomy()
-    vocabulary, substep_vocabulary = tax.vocabulary(), tax.substep_vocabulary()
-    total_eps = sum(p.stop - p.start for p in mine)
-    resumed_eps = total_eps - sum(p.stop - p.start for p in todo)
+    job = ShardJob(
+        plan=asdict(plan),
+        parts_dir=str(parts_dir),
+        parts=parts,
+        bounds=bounds,
+        layout=layout,
+        env_dims=env_dims,
+        vocabulary=tax.vocabulary(),
+        substep_vocabulary=tax.substep_vocabulary(),
+        failures={c.key: [flags[(c.key, k)] for k in range(plan.episodes_per_cell)] for c in cells},
+    )
+    ranks = list(range(plan.num_shards)) if plan.shard_index is None else [plan.shard_index]
     logger.info(
-        "plan %s: %d cells, %d parts in shard %d/%d, %d already complete",
+        "plan %s: %d cells, %d parts in %d shards, running %d on %s",
         digest,
         len(cells),
-        len(mine),
-        plan.shard_index,
+        len(parts),
         plan.num_shards,
-        len(mine) - len(todo),
+        len(ranks),
+        opts.executor,
     )
-    t0, c0 = time.time(), time.process_time()
-    results: list[dict] = []
-    bar = tqdm(total=total_eps, initial=resumed_eps, desc="episodes", unit="ep", disable=not progress)
-    args = [
-        (
-            p,
-            str(parts_dir),
-            {k: flags[(p.cell.key, k)] for k in range(p.start, p.stop)},
-            vocabulary,
-            layout,
-            env_dims,
-            substep_vocabulary,
-        )
-        for p in todo
-    ]
-    try:
-        if num_workers <= 0:
-            q: queue_mod.Queue = queue_mod.Queue()
-            _init_worker(q, asdict(plan))
-            for a in args:
-                results.append(run_part(*a))
-                while not q.empty():
-                    q.get()
-                    bar.update(1)
-        elif args:
-            ctx = mp.get_context(mp_start_method)
-            q = ctx.Queue()
-            with cf.ProcessPoolExecutor(
-                max_workers=min(num_workers, len(args)),
-                mp_context=ctx,
-                initializer=_init_worker,
-                initargs=(q, asdict(plan), True),
-            ) as pool:
-                futures = [pool.submit(run_part, *a) for a in args]
-                pending = set(futures)
-                try:
-                    while pending:
-                        finished, pending = cf.wait(pending, timeout=0.2, return_when=cf.FIRST_COMPLETED)
-                        while True:
-                            try:
-                                q.get_nowait()
-                                bar.update(1)
-                            except queue_mod.Empty:
-                                break
-                        for f in finished:
-                            results.append(f.result())  # re-raises a worker's error
-                except BaseException:
-                    # an error or Ctrl-C: start nothing new; complete parts stay for the re-run
-                    pool.shutdown(wait=False, cancel_futures=True)
-                    raise
-    finally:
-        bar.close()
-    gen_seconds, gen_cpu = time.time() - t0, time.process_time() - c0
-
-    from lerobot_gvla.miga.aggregate import aggregate_miga
-
-    done = _completed_parts(parts_dir)
-    missing = [p.id for p in mine if p.id not in done]
-    if missing:
-        raise MigaFormatError(f"parts {missing[:5]} are missing after generation; re-run to resume")
-    prov = {
-        "generation": {"digest": digest, "plan": asdict(plan), "parts": len(mine)},
-    }
-    if empty_root and root.is_dir() and not any(root.iterdir()):
-        root.rmdir()  # the merge renames the finished dataset into place
-    aggregate_miga(
-        [(plan.repo_id, parts_dir / p.id) for p in mine],
-        plan.repo_id,
-        root,
-        provenance=prov,
-        record_sources=False,
+    summary = run_stages(
+        job, root, ranks, opts, digest=digest, keep_parts=keep_parts, validate=validate, progress=progress
     )
-    if not keep_parts:
-        shutil.rmtree(parts_dir, ignore_errors=True)
-    new_frames = sum(r["frames"] for r in results)
-    return {
-        "root": str(root),
-        "status": "generated",
-        "new_episodes": sum(r["episodes"] for r in results),
-        "resumed_episodes": resumed_eps,
-        "new_frames": new_frames,
-        "generation_seconds": gen_seconds,
-        # CPU time of this process (all its threads); the workers' own CPU time is not included
-        "generation_cpu_seconds": gen_cpu,
-        "total_seconds": time.time() - t0,
-    }
+    return {"root": str(root), **summary}

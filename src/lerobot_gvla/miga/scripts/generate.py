@@ -6,9 +6,12 @@ Example (one machine, two worker processes)::
         --platforms='[franka_panda,ur10]' --grippers='[franka_hand,robotiq_2f85]' \\
         --episodes_per_cell=50 --num_workers=2
 
-Interrupted, the same command resumes. ``--num_shards=N --shard_index=i`` makes shard ``i`` an
-independent dataset (put ``{shard_index}`` in ``--root``); merge the shards with
-``python -m lerobot_gvla.miga.scripts.merge``. See docs/multi_machine_generation.md.
+The plan runs as datatrove tasks, one per shard: ``--executor=local`` (default, ``--num_workers``
+processes), ``--executor=slurm`` (a job array: ``--partition``, ``--time``, ``--cpus_per_task``,
+``--mem``, ``--sbatch_args``) or ``--executor=ray`` (``--ray_address``). Interrupted, the same
+command resumes: finished shards are skipped. ``--num_shards=N --shard_index=i`` still writes
+shard ``i`` alone as an independent dataset (put ``{shard_index}`` in ``--root``) for
+schedulers of your own; merge those with ``miga-merge``. See docs/scale.md.
 """
 
 from __future__ import annotations
@@ -50,19 +53,42 @@ class GenerateConfig:
     max_steps: int | None = None
     # retries (new derived seeds) of an episode that fails without an injected failure
     max_retries: int = 2
-    # worker processes (0: run in this process)
-    num_workers: int = 1
-    # episodes per part (the unit of resume and of parallel work)
+    # where the shard tasks run: local (worker processes), slurm (a job array), ray (a Ray cluster)
+    executor: str = "local"
+    # local: worker processes (0 or 1: one shard after the other in this process);
+    # slurm / ray: most shard tasks running at once (0: no limit)
+    num_workers: int | None = None
+    # episodes per part: a run of episodes of one (task, platform, gripper) cell
     episodes_per_part: int = 10
-    num_shards: int = 1
-    shard_index: int = 0
+    # shards (executor tasks, the unit of parallel work and of resume), each a run of whole parts;
+    # 0: one shard per part
+    num_shards: int = 0
+    # write only this shard, as an independent dataset (your own scheduler; merge with miga-merge)
+    shard_index: int | None = None
+    # slurm: partition, time limit per task (sbatch syntax), memory per task (8G), quality of
+    # service, job name, environment set-up command (default: activate this venv), more sbatch
+    # directives ('{account: me}')
+    partition: str | None = None
+    time: str | None = None
+    mem: str | None = None
+    qos: str | None = None
+    job_name: str = "miga-generate"
+    env_command: str | None = None
+    sbatch_args: dict[str, str] = field(default_factory=dict)
+    # slurm / ray: CPUs reserved per shard task
+    cpus_per_task: int = 1
+    # ray: cluster address (default: RAY_ADDRESS, else a new local instance) and memory per CPU
+    ray_address: str | None = None
+    mem_per_cpu_gb: float = 2.0
+    # validate the merged dataset (videos decoded)
+    validate: bool = True
     # RGB video codec: h264 (libx264 ultrafast, the cheapest to write) or libsvtav1 (LeRobot's
     # default, AV1: ~1/3 smaller files, ~10x the encoding time)
     vcodec: str = "h264"
     # encode videos while episodes are played, one thread per camera (false: LeRobot's default,
     # PNG / TIFF staging of every frame and encoding at the end of each episode)
     streaming_encoding: bool = True
-    # keep the per-part datasets after merging
+    # keep the work folder (<root>.miga-parts: shard datasets, executor logs) after merging
     keep_parts: bool = False
     mp_start_method: str = "spawn"
     # after generating, push to this hub id or folder
@@ -70,6 +96,7 @@ class GenerateConfig:
 
 
 def _body(cfg: GenerateConfig) -> int:
+    from lerobot_gvla.miga.executors import ExecutorOptions
     from lerobot_gvla.miga.generate import GenerationPlan, generate
     from lerobot_gvla.miga.hub import push_dataset
     from lerobot_gvla.miga.schema import MigaFormatError
@@ -81,7 +108,30 @@ def _body(cfg: GenerateConfig) -> int:
         from lerobot.utils.constants import HF_LEROBOT_HOME
 
         root = Path(HF_LEROBOT_HOME) / cfg.repo_id
-    root = Path(str(root).replace("{shard_index}", str(cfg.shard_index)))
+    if "{shard_index}" in str(root):
+        if cfg.shard_index is None:
+            raise MigaFormatError("--root contains {shard_index} but no --shard_index is given")
+        root = Path(str(root).replace("{shard_index}", str(cfg.shard_index)))
+    local = cfg.executor == "local"
+    if cfg.push_to and cfg.executor == "slurm":
+        raise MigaFormatError(
+            "--push_to cannot follow --executor=slurm (the jobs finish later): push with miga-hub when the merge job is done"
+        )
+    executor = ExecutorOptions(
+        executor=cfg.executor,
+        num_workers=(1 if local else None) if cfg.num_workers is None else cfg.num_workers,
+        start_method=cfg.mp_start_method,
+        partition=cfg.partition,
+        cpus_per_task=cfg.cpus_per_task,
+        time=cfg.time,
+        mem=cfg.mem,
+        qos=cfg.qos,
+        job_name=cfg.job_name,
+        env_command=cfg.env_command,
+        sbatch_args=dict(cfg.sbatch_args),
+        ray_address=cfg.ray_address,
+        mem_per_cpu_gb=cfg.mem_per_cpu_gb,
+    )
     if cfg.source == "synthetic":
         options = {"image_size": cfg.image_size, "render": cfg.render, "depth": cfg.depth}
     else:
@@ -111,13 +161,7 @@ def _body(cfg: GenerateConfig) -> int:
         vcodec=cfg.vcodec,
         streaming_encoding=cfg.streaming_encoding,
     )
-    summary = generate(
-        plan,
-        root,
-        num_workers=cfg.num_workers,
-        keep_parts=cfg.keep_parts,
-        mp_start_method=cfg.mp_start_method,
-    )
+    summary = generate(plan, root, keep_parts=cfg.keep_parts, executor=executor, validate=cfg.validate)
     print(json.dumps(summary, indent=2))
     if cfg.push_to:
         print(f"pushed to {push_dataset(root, cfg.push_to)}")

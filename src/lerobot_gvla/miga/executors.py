@@ -1,0 +1,461 @@
+"""Running a ``miga-generate`` plan on datatrove executors: local processes, Slurm, Ray.
+
+Two datatrove pipeline steps carry the work:
+
+* :class:`GenerateShards`: task ``rank`` writes shard ``rank`` of the plan as one independent
+  MiGA dataset (:func:`lerobot_gvla.miga.generate.write_shard`). datatrove records each finished
+  task in ``<root>.miga-parts/logs/generate/completions``; a re-run skips those tasks.
+* :class:`MergeShards`: one task that merges the shards, in plan order, into ``root`` through
+  LeRobot's aggregation, validates the result and removes the work folder
+  (:func:`lerobot_gvla.miga.generate.finish`).
+
+:func:`run_stages` builds the executors from :class:`ExecutorOptions`:
+
+* ``local``: :class:`datatrove.executor.LocalPipelineExecutor`, ``num_workers`` tasks at once
+  (``0`` / ``1``: one after the other in this process), then the merge in this process.
+* ``slurm``: :class:`datatrove.executor.SlurmPipelineExecutor`, a job array of shard tasks and a
+  merge job that starts after the whole array succeeded (``afterok``). Submission needs ``sbatch``
+  on ``PATH``; the call returns once the jobs are submitted.
+* ``ray``: :class:`datatrove.executor.RayPipelineExecutor` on the cluster at ``ray_address``
+  (``None``: ``RAY_ADDRESS`` or a new local instance), then the merge on the driver. Needs the
+  ``ray`` extra (``pip install 'lerobot_policy_gvla[ray]'``).
+
+Every option is checked by :meth:`ExecutorOptions.check` before any work, with an error that
+names the flag and what would be valid.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from datatrove.pipeline.base import PipelineStep
+
+from lerobot_gvla.miga.generate import ShardJob, finish, logs_dir, write_shard
+from lerobot_gvla.miga.schema import MigaFormatError
+
+EXECUTORS = ("local", "slurm", "ray")
+START_METHODS = ("spawn", "forkserver", "fork")
+#: sbatch directives the executor writes itself from its own options
+MANAGED_SBATCH = {
+    "array": "--num_shards",
+    "partition": "--partition",
+    "cpus-per-task": "--cpus_per_task",
+    "time": "--time",
+    "mem": "--mem",
+    "mem-per-cpu": "--mem",
+    "job-name": "--job_name",
+    "output": "the executor's slurm_logs folder",
+    "error": "the executor's slurm_logs folder",
+    "qos": "--qos",
+}
+_SLURM_TIME = re.compile(r"^(\d+-)?\d+(:\d{1,2}){0,2}$")
+_MEM = re.compile(r"^(\d+(?:\.\d+)?)\s*([KMGT]?)B?$", re.IGNORECASE)
+_MEM_GB = {"K": 1 / 1024**2, "M": 1 / 1024, "": 1 / 1024, "G": 1.0, "T": 1024.0}
+
+
+@dataclass
+class ExecutorOptions:
+    """Where and how the shard tasks run (the ``miga-generate`` executor flags)."""
+
+    executor: str = "local"
+    #: local: worker processes (0 or 1: this process); slurm / ray: most tasks running at once
+    #: (``None`` or <= 0: no limit)
+    num_workers: int | None = 1
+    #: local: how worker processes start (spawn: a fresh interpreter, safe with MuJoCo's EGL)
+    start_method: str = "spawn"
+    #: slurm: partition to submit to (required)
+    partition: str | None = None
+    #: slurm / ray: CPUs reserved per shard task
+    cpus_per_task: int = 1
+    #: slurm: time limit of each task, sbatch syntax (``12:00:00``, ``2-00:00:00``; required)
+    time: str | None = None
+    #: slurm: memory per task, sbatch syntax (``8G``, ``16000M``; default 2G per CPU)
+    mem: str | None = None
+    #: slurm: quality of service (none by default)
+    qos: str | None = None
+    #: slurm: job name of the shard array (the merge job adds ``-merge``)
+    job_name: str = "miga-generate"
+    #: slurm: command that prepares the environment in each job (default: activate this venv)
+    env_command: str | None = None
+    #: slurm: further sbatch directives, e.g. ``{"account": "me", "constraint": "cpu"}``
+    sbatch_args: dict[str, str] = field(default_factory=dict)
+    #: ray: address of the cluster (``None``: ``RAY_ADDRESS`` or a new local instance)
+    ray_address: str | None = None
+    #: ray: memory reserved per CPU of a task, in GB
+    mem_per_cpu_gb: float = 2.0
+
+    # --- checks, before any work ------------------------------------------------------------------
+    def check(self, shard_index: int | None = None) -> None:
+        """Refuse unusable options with one clear line (:class:`MigaFormatError`)."""
+        if self.executor not in EXECUTORS:
+            raise MigaFormatError(f"unknown --executor {self.executor!r}; valid: {', '.join(EXECUTORS)}")
+        if self.num_workers is not None and self.num_workers < 0:
+            raise MigaFormatError(
+                f"--num_workers must be 0 (no limit) or positive, got {self.num_workers}"
+                if self.executor != "local"
+                else f"--num_workers must be 0 or positive (0, 1: in this process), got {self.num_workers}"
+            )
+        if self.cpus_per_task < 1:
+            raise MigaFormatError(f"--cpus_per_task must be at least 1, got {self.cpus_per_task}")
+        slurm_only = {
+            "--partition": self.partition,
+            "--time": self.time,
+            "--mem": self.mem,
+            "--qos": self.qos,
+            "--env_command": self.env_command,
+            "--sbatch_args": self.sbatch_args or None,
+        }
+        if self.executor != "slurm":
+            for flag, value in slurm_only.items():
+                if value is not None:
+                    raise MigaFormatError(
+                        f"{flag} applies to --executor=slurm only (got --executor={self.executor})"
+                    )
+        if self.executor != "ray" and self.ray_address is not None:
+            raise MigaFormatError(
+                f"--ray_address applies to --executor=ray only (got --executor={self.executor})"
+            )
+        if self.executor != "local" and shard_index is not None:
+            raise MigaFormatError(
+                f"--shard_index runs one shard by hand (--executor=local); --executor={self.executor} runs "
+                f"every shard itself: drop --shard_index"
+            )
+        if self.executor == "local":
+            if self.start_method not in START_METHODS:
+                raise MigaFormatError(
+                    f"unknown --mp_start_method {self.start_method!r}; valid: {', '.join(START_METHODS)}"
+                )
+        elif self.executor == "slurm":
+            self._check_slurm()
+        else:
+            self._check_ray()
+
+    def _check_slurm(self) -> None:
+        if not self.partition:
+            raise MigaFormatError("--executor=slurm needs --partition (the Slurm partition to submit to)")
+        if not self.time:
+            raise MigaFormatError(
+                "--executor=slurm needs --time, each task's time limit (e.g. --time=12:00:00)"
+            )
+        if not _SLURM_TIME.match(self.time):
+            raise MigaFormatError(
+                f"--time {self.time!r} is not a Slurm time limit; valid: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM:SS"
+            )
+        self.mem_per_cpu()  # parses --mem
+        for key in self.sbatch_args:
+            name = key.lstrip("-")
+            if name in MANAGED_SBATCH:
+                raise MigaFormatError(
+                    f"--sbatch_args sets {name!r}, which the executor writes itself: use {MANAGED_SBATCH[name]}"
+                )
+        if "SLURM_ARRAY_TASK_ID" in os.environ:  # datatrove would run that task here instead of submitting
+            raise MigaFormatError(
+                "--executor=slurm must submit from a login node, not from inside a Slurm array task "
+                f"(SLURM_ARRAY_TASK_ID={os.environ['SLURM_ARRAY_TASK_ID']} is set)"
+            )
+        if shutil.which("sbatch") is None:
+            raise MigaFormatError(
+                "--executor=slurm needs the sbatch command on PATH: run miga-generate on a Slurm login node"
+            )
+
+    def _check_ray(self) -> None:
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise MigaFormatError(
+                "--executor=ray needs Ray, which is not installed: pip install 'lerobot_policy_gvla[ray]'"
+            ) from None
+        if self.mem_per_cpu_gb <= 0:
+            raise MigaFormatError(f"--mem_per_cpu_gb must be positive, got {self.mem_per_cpu_gb}")
+
+    def mem_per_cpu(self) -> int:
+        """``--mem`` (per task) as whole GB per CPU, as datatrove's Slurm executor writes it."""
+        if self.mem is None:
+            return 2
+        m = _MEM.match(str(self.mem).strip())
+        if not m:
+            raise MigaFormatError(f"--mem {self.mem!r} is not a memory size; valid: e.g. 8G, 16000M, 1T")
+        gb = float(m.group(1)) * _MEM_GB[m.group(2).upper()]
+        if gb <= 0:
+            raise MigaFormatError(f"--mem must be positive, got {self.mem!r}")
+        return max(1, math.ceil(gb / self.cpus_per_task))
+
+    def max_tasks(self) -> int:
+        """Concurrent tasks for slurm / ray (datatrove's ``workers``; -1: no limit)."""
+        return self.num_workers if self.num_workers and self.num_workers > 0 else -1
+
+    def prepare(self) -> None:
+        """Connect to the cluster where one is needed (ray), before any work is written."""
+        if self.executor != "ray":
+            return
+        import ray
+
+        if ray.is_initialized():
+            return
+        try:
+            ray.init(address=self.ray_address, log_to_driver=False, include_dashboard=False)
+        except (ConnectionError, RuntimeError, ValueError) as err:
+            where = self.ray_address or os.environ.get("RAY_ADDRESS") or "a new local instance"
+            raise MigaFormatError(f"--ray_address: cannot start or reach Ray at {where} ({err})") from None
+
+
+# --- pipeline steps ---------------------------------------------------------------------------------
+class GenerateShards(PipelineStep):
+    """Task ``rank`` writes shard ``rank`` of the plan (one MiGA dataset)."""
+
+    name = "MiGA shard writer"
+    type = "🤖 - GENERATE"
+
+    def __init__(self, job: ShardJob) -> None:
+        super().__init__()
+        self.job = job
+
+    def run(self, data: Any = None, rank: int = 0, world_size: int = 1) -> None:
+        from lerobot_gvla.miga.scripts._common import quiet_codecs
+
+        if world_size != self.job.num_shards:
+            raise MigaFormatError(
+                f"the executor runs {world_size} tasks but the plan has {self.job.num_shards} shards"
+            )
+        quiet_codecs()
+        with self.track_time("shard"):
+            result = write_shard(self.job, rank)
+        self.stat_update("episodes", value=result["episodes"], unit="shard")
+        self.stat_update("frames", value=result["frames"], unit="shard")
+        path = results_path(self.job.parts_dir, rank)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(result))
+
+
+class MergeShards(PipelineStep):
+    """One task: merge the shards into ``root``, validate it, remove the work folder."""
+
+    name = "MiGA shard merge"
+    type = "🤖 - AGGREGATE"
+
+    def __init__(
+        self, job: ShardJob, root: str, ranks: list[int], digest: str, keep_parts: bool, validate: bool
+    ) -> None:
+        super().__init__()
+        self.job, self.root, self.ranks = job, root, list(ranks)
+        self.digest, self.keep_parts, self.validate = digest, keep_parts, validate
+
+    def run(self, data: Any = None, rank: int = 0, world_size: int = 1) -> None:
+        from lerobot_gvla.miga.scripts._common import quiet_codecs
+
+        quiet_codecs()
+        with self.track_time("merge"):
+            finish(
+                self.job,
+                self.root,
+                self.ranks,
+                digest=self.digest,
+                keep_parts=self.keep_parts,
+                validate=self.validate,
+            )
+
+
+def results_path(parts_dir: str | os.PathLike, rank: int) -> Path:
+    """Per-shard counts and timings (episodes, frames, wall and CPU seconds of the task)."""
+    return Path(parts_dir) / "results" / f"shard-{rank:05d}.json"
+
+
+class _WorkerWatch(threading.Thread):
+    """Turns a local worker process that died (killed, out of memory, ``os._exit``) into an error.
+
+    datatrove's local executor hands tasks to a ``multiprocess`` pool, which replaces a dead
+    worker but never returns its task: the run would wait forever. A replacement worker is the
+    sign; the watch then interrupts the driver (SIGINT to itself), which stops the pool.
+    """
+
+    def __init__(self, workers: int) -> None:
+        super().__init__(name="miga-worker-watch", daemon=True)
+        self.workers, self.died = workers, False
+        self._halt = threading.Event()
+
+    def run(self) -> None:
+        import multiprocess
+
+        names: set[str] = set()
+        while not self._halt.wait(0.25):
+            names |= {p.name for p in multiprocess.active_children() if "PoolWorker" in p.name}
+            if len(names) > self.workers:
+                self.died = True
+                os.kill(os.getpid(), signal.SIGINT)
+                return
+
+    def stop(self) -> None:
+        self._halt.set()
+
+
+def _run_watched(gen, opts: ExecutorOptions, gen_logs: Path) -> None:
+    """``gen.run()``; for a local pool, a worker that dies mid-shard becomes a one-line error."""
+    workers = getattr(gen, "workers", 1)
+    if opts.executor != "local" or workers <= 1 or threading.current_thread() is not threading.main_thread():
+        gen.run()
+        return
+    watch = _WorkerWatch(workers)
+    watch.start()
+    try:
+        gen.run()
+    except KeyboardInterrupt:
+        if not watch.died:
+            raise
+        raise MigaFormatError(
+            f"a worker process died while writing a shard (killed, or out of memory; logs in {gen_logs}); "
+            f"the finished shards are kept: re-run the same command to resume"
+        ) from None
+    finally:
+        watch.stop()
+
+
+# --- stages -------------------------------------------------------------------------------------------
+def _generation_executor(job: ShardJob, ranks: list[int], todo: list[int], opts: ExecutorOptions):
+    logging_dir = str(logs_dir(job.parts_dir, "generate"))
+    step = GenerateShards(job)
+    if opts.executor == "local":
+        from datatrove.executor import LocalPipelineExecutor
+
+        workers = max(1, min(opts.num_workers or 1, len(todo) or 1))
+        return LocalPipelineExecutor(
+            [step],
+            tasks=job.num_shards,
+            workers=workers,
+            logging_dir=logging_dir,
+            start_method=opts.start_method,
+            local_tasks=len(ranks),
+            local_rank_offset=ranks[0],
+        )
+    if opts.executor == "ray":
+        from datatrove.executor import RayPipelineExecutor
+
+        return RayPipelineExecutor(
+            [step],
+            tasks=job.num_shards,
+            workers=opts.max_tasks(),
+            logging_dir=logging_dir,
+            cpus_per_task=opts.cpus_per_task,
+            mem_per_cpu_gb=opts.mem_per_cpu_gb,
+        )
+    return _slurm_executor(opts, [step], job.num_shards, logging_dir, job.parts_dir, opts.job_name)
+
+
+def _slurm_executor(
+    opts: ExecutorOptions, pipeline, tasks: int, logging_dir: str, parts_dir: str, name: str, **kw
+):
+    from datatrove.executor import SlurmPipelineExecutor
+
+    env_command = opts.env_command
+    if env_command is None and sys.prefix != sys.base_prefix:  # the virtual environment of this run
+        env_command = f"source {Path(sys.prefix) / 'bin' / 'activate'}"
+    return SlurmPipelineExecutor(
+        pipeline,
+        tasks=tasks,
+        time=opts.time,
+        partition=opts.partition,
+        cpus_per_task=opts.cpus_per_task,
+        mem_per_cpu_gb=opts.mem_per_cpu(),
+        workers=kw.pop("workers", opts.max_tasks()),
+        job_name=name,
+        qos=opts.qos,
+        env_command=env_command,
+        sbatch_args={k.lstrip("-"): v for k, v in opts.sbatch_args.items()},
+        logging_dir=logging_dir,
+        slurm_logs_folder=str(Path(parts_dir) / "slurm_logs" / name),
+        requeue=True,
+        **kw,
+    )
+
+
+def run_stages(
+    job: ShardJob,
+    root: str | os.PathLike,
+    ranks: list[int],
+    opts: ExecutorOptions,
+    *,
+    digest: str,
+    keep_parts: bool = False,
+    validate: bool = True,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run the shard tasks ``ranks`` of ``job`` on ``opts.executor`` and then the merge.
+
+    Returns the run's summary: ``status`` (``generated``, or ``submitted`` for Slurm), episodes
+    written now and kept from earlier runs, and the tasks' wall and CPU seconds.
+    ``progress`` is accepted for the callers of the former worker pool; datatrove reports each
+    task's progress in its log lines and in ``logs/``.
+    """
+    del progress
+    from datatrove.executor import LocalPipelineExecutor
+
+    gen_logs = logs_dir(job.parts_dir, "generate")
+    merge_logs = logs_dir(job.parts_dir, "aggregate")
+    merge_step = MergeShards(job, str(root), ranks, digest, keep_parts, validate)
+    # datatrove's own completion records say which tasks are left
+    todo = LocalPipelineExecutor([], tasks=job.num_shards, logging_dir=str(gen_logs)).get_incomplete_ranks(
+        ranks
+    )
+    episodes = {i: sum(p.stop - p.start for p in job.shard(i)) for i in ranks}
+    kept = sum(episodes[i] for i in ranks if i not in todo)
+    gen = _generation_executor(job, ranks, todo, opts)
+    if opts.executor == "slurm":
+        merge = _slurm_executor(
+            opts,
+            [merge_step],
+            1,
+            str(merge_logs),
+            job.parts_dir,
+            f"{opts.job_name}-merge",
+            workers=-1,
+            depends=gen,
+            skip_completed=False,
+        )
+        merge.run()  # submits the shard array first, then the merge with afterok on it
+        return {
+            "status": "submitted",
+            "executor": "slurm",
+            "shards": len(ranks),
+            "shards_to_run": len(todo),
+            "kept_episodes": kept,
+            "job_ids": {"generate": gen.job_id, "merge": merge.job_id},
+            "launch_script": str(gen_logs / "launch_script.slurm"),
+            "logs": str(gen_logs),
+        }
+    t0 = time.time()
+    _run_watched(gen, opts, gen_logs)
+    gen_seconds = time.time() - t0
+    left = gen.get_incomplete_ranks(ranks)
+    if left:
+        raise MigaFormatError(
+            f"{len(left)} of {len(ranks)} shard tasks did not complete (first: {left[:5]}; logs in {gen_logs}); "
+            f"re-run the same command to resume"
+        )
+    results = [json.loads(results_path(job.parts_dir, i).read_text()) for i in todo]
+    LocalPipelineExecutor(
+        [merge_step], tasks=1, workers=1, logging_dir=str(merge_logs), skip_completed=False
+    ).run()
+    if not keep_parts:  # the merge removed the shards; its own logs go last
+        shutil.rmtree(job.parts_dir, ignore_errors=True)
+    return {
+        "status": "generated",
+        "executor": opts.executor,
+        "shards": len(ranks),
+        "new_episodes": sum(r["episodes"] for r in results),
+        "resumed_episodes": kept,
+        "new_frames": sum(r["frames"] for r in results),
+        "generation_seconds": gen_seconds,
+        # CPU seconds of the shard tasks themselves (worker processes, encoder threads included)
+        "generation_cpu_seconds": sum(r["cpu_seconds"] for r in results),
+        "total_seconds": time.time() - t0,
+    }
