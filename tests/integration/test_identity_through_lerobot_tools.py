@@ -113,7 +113,9 @@ def _truth_by_fingerprint(sources: list[tuple[str, Path, dict[str, str]]]) -> li
 
 
 def _expected_names(fingerprints, actions: np.ndarray) -> dict[str, str]:
-    matches = [names for fp, names in fingerprints if fp.shape == actions.shape and np.array_equal(fp, actions)]
+    matches = [
+        names for fp, names in fingerprints if fp.shape == actions.shape and np.array_equal(fp, actions)
+    ]
     assert len(matches) == 1, "every edited episode matches exactly one source episode"
     return matches[0]
 
@@ -166,7 +168,9 @@ def _check_identity(ckpt: Path, repo_id: str, root: Path, fingerprints) -> None:
             level: model_vocab[level][int(processed[GRIPPER_KEYS[level]].reshape(-1)[0])]
             for level in GRIPPER_LEVELS
         }
-        assert got == expected, f"episode {ep}: the policy saw {got}, the episode was recorded with {expected}"
+        assert got == expected, (
+            f"episode {ep}: the policy saw {got}, the episode was recorded with {expected}"
+        )
         first_frames[expected["instance"]] = batch
     assert len(first_frames) >= 2, "the dataset holds at least two grippers"
     (a_name, a), (b_name, b) = list(first_frames.items())[:2]
@@ -192,13 +196,22 @@ def test_tagged_recordings_merged_by_lerobot_keep_their_grippers(tmp_path):
         ("test/rec_ur10", "ur10", "ur10_suction_cup", 1),
     ):
         root = _plain_recording(tmp_path / repo_id.split("/")[1], repo_id, seed)
-        _cli("miga-tag", f"--repo_id={repo_id}", f"--root={root}", f"--platform={platform}", f"--gripper={gripper}")
+        _cli(
+            "miga-tag",
+            f"--repo_id={repo_id}",
+            f"--root={root}",
+            f"--platform={platform}",
+            f"--gripper={gripper}",
+        )
         names = {"platform": platform, "type": tax.type_of(gripper), "instance": gripper}
         sources.append((repo_id, root, names))
     merged = tmp_path / "merged"
     # LeRobot's own merge: no MiGA code between the tags and the training run
     aggregate_datasets(
-        repo_ids=[s[0] for s in sources], aggr_repo_id="test/merged", roots=[s[1] for s in sources], aggr_root=merged
+        repo_ids=[s[0] for s in sources],
+        aggr_repo_id="test/merged",
+        roots=[s[1] for s in sources],
+        aggr_root=merged,
     )
     assert not (merged / "meta" / "miga.json").exists()  # LeRobot drops our cache; nothing needs it
     ckpt = _train("test/merged", merged, tmp_path / "run")
@@ -230,14 +243,21 @@ def generated(tmp_path_factory) -> tuple[Path, list]:
     fingerprints = []
     for ep, actions in enumerate(_episode_actions("test/gen", root)):
         instance = episodes[ep]["miga/instance"]
-        names = {"platform": episodes[ep]["miga/platform"], "type": tax.type_of(instance), "instance": instance}
+        names = {
+            "platform": episodes[ep]["miga/platform"],
+            "type": tax.type_of(instance),
+            "instance": instance,
+        }
         fingerprints.append((actions, names))
     return root, fingerprints
 
 
 EDITS = {
     "delete_episodes": ["--operation.type=delete_episodes", "--operation.episode_indices=[0]"],
-    "remove_feature": ["--operation.type=remove_feature", "--operation.feature_names=[observation.images.wrist]"],
+    "remove_feature": [
+        "--operation.type=remove_feature",
+        "--operation.feature_names=[observation.images.wrist]",
+    ],
 }
 
 
@@ -280,7 +300,7 @@ def test_lerobot_split_then_merge_keeps_the_identity(generated, tmp_path):
         "--new_repo_id=test/remerged",
         f"--new_root={merged}",
         "--operation.type=merge",
-        f"--operation.repo_ids=[test/gen_train,test/gen_val]",
+        "--operation.repo_ids=[test/gen_train,test/gen_val]",
         f"--operation.roots=[{parts[0]},{parts[1]}]",
     )
     ckpt = _train("test/remerged", merged, tmp_path / "run")
