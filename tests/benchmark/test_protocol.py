@@ -7,6 +7,7 @@ import pytest
 
 from lerobot_gvla.benchmark.protocol import (
     EVAL_SEED_BASE,
+    PAPER_GRIPPERS,
     PRESETS,
     BenchmarkError,
     cell_name,
@@ -63,9 +64,18 @@ def test_paper_preset_is_franka_and_ur10_with_every_gripper():
 
     p = get_preset("paper_sim")
     assert p.platforms == ("franka_panda", "ur10") and p.task == "all"
-    assert p.resolved_grippers() == list(default_taxonomy().instance_names)
+    # the paper's eight instances (one per row of its gripper set), all of them known to the taxonomy
+    assert p.resolved_grippers() == list(PAPER_GRIPPERS) and len(PAPER_GRIPPERS) == 8
+    assert set(PAPER_GRIPPERS) <= set(default_taxonomy().instance_names)
     cfg = MigaEnvConfig(task=p.task, platforms=list(p.platforms), grippers=p.resolved_grippers())
     cells = cfg.cells()
+    # every (task, gripper) pair a task supports on both arms: 73 pairs x 2 arms
+    expected = sum(
+        default_taxonomy().type_of(g) in t["supported_gripper_types"]
+        for t in {c[0]["name"]: c[0] for c in cells}.values()
+        for g in PAPER_GRIPPERS
+    )
+    assert len(cells) == 2 * expected
     assert {c[1] for c in cells} == {"franka_panda", "ur10"}
     assert {c[0]["category"] for c in cells} == {"flat", "stacked", "constrained", "semantic"}
     tax = default_taxonomy()

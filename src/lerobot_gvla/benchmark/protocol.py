@@ -96,6 +96,19 @@ class Preset:
         return list(default_taxonomy().instance_names)
 
 
+#: the gripper instances of the paper's simulated benchmark (the taxonomy also holds add-on grippers
+#: of LeRobot's small arms, which are not part of it)
+PAPER_GRIPPERS = (
+    "franka_hand",
+    "robotiq_2f85",
+    "robotiq_3f",
+    "soft_2f",
+    "ur10_suction_cup",
+    "cobot_pump",
+    "inspire_hand",
+    "shadow_hand",
+)
+
 PRESETS: dict[str, Preset] = {
     p.name: p
     for p in (
@@ -105,12 +118,14 @@ PRESETS: dict[str, Preset] = {
             "gripper instance a task supports",
             task="all",
             platforms=("franka_panda", "ur10"),
+            grippers=PAPER_GRIPPERS,
         ),
         Preset(
             "franka",
-            "every benchmark task on Franka Panda with every gripper instance a task supports",
+            "every benchmark task on Franka Panda with every gripper instance of the paper a task supports",
             task="all",
             platforms=("franka_panda",),
+            grippers=PAPER_GRIPPERS,
         ),
         Preset(
             "smoke",
