@@ -237,6 +237,9 @@ class GVLAConfig(PreTrainedConfig):
     dataset_gripper_vocabulary: dict[str, list[str]] | None = None
     # Gripper used when a batch carries none (a real robot): {"platform", "type", "instance"} names.
     fixed_gripper: dict[str, str] | None = None
+    # True when `fixed_gripper` was filled from a single-gripper training dataset (the user gave
+    # none): a later run on a dataset of another gripper replaces it instead of keeping it.
+    fixed_gripper_from_dataset: bool = False
     # The grippers this checkpoint was trained on: the {"platform", "type", "instance"} names of the
     # training datasets' frames (those of an `init_from` source included), recorded at training
     # time. Evaluation warns about any other gripper. None: not recorded (an older checkpoint).

@@ -41,7 +41,8 @@ class Router(nn.Module):
 
     def forward(self, x: Tensor, pool: Tensor) -> Routing:
         logits = self.mlp(x.float()).view(-1, self.num_pools, self.pool_size)
-        logits = logits[torch.arange(logits.shape[0], device=logits.device), pool]  # (B, A)
+        # the sample's own pool (a gather: its backward is a scatter-add, no sort)
+        logits = logits.gather(1, pool.view(-1, 1, 1).expand(-1, 1, self.pool_size)).squeeze(1)  # (B, A)
         top, idx = logits.topk(self.top_k, dim=-1)
         weights = top.softmax(dim=-1)
         gates = torch.zeros_like(logits).scatter(-1, idx, weights)
@@ -125,23 +126,32 @@ class DualMoA(nn.Module):
         action chunk (all denoising steps): gather the 2k selected adapters of each sample once,
         fold the gates into W_up, and every call is two batched matmuls.
         """
-        downs, down_bias, ups, up_bias = [], [], [], []
+        downs, down_bias, ups, up_bias, gates = [], [], [], [], []
         for name, pools in (("platform", "platform_adapters"), ("gripper", "gripper_adapters")):
             if name not in routes:
                 continue
             adapters, r = getattr(self, pools), routes[name]
-            pool, idx, w = r.pool[:, None], r.indices, r.weights.to(adapters.up_weight.dtype)
-            downs.append(adapters.down_weight[pool, idx])  # (B, k, d, b)
-            down_bias.append(adapters.down_bias[pool, idx])  # (B, k, b)
-            ups.append(adapters.up_weight[pool, idx] * w[..., None, None])  # (B, k, b, d)
-            up_bias.append((adapters.up_bias[pool, idx] * w[..., None]).sum(dim=1))  # (B, d)
-        w_down = torch.cat(downs, dim=1)
+            bsize, k = r.indices.shape
+            # one index per selected adapter into the (pool, adapter) rows: index_select's backward
+            # is an index_add (no sort), cheaper than advanced indexing's index_put
+            flat = (r.pool[:, None] * adapters.down_weight.shape[1] + r.indices).reshape(-1)
+            for out, param in zip(
+                (downs, down_bias, ups, up_bias),
+                (adapters.down_weight, adapters.down_bias, adapters.up_weight, adapters.up_bias),
+                strict=True,
+            ):
+                rows = param.flatten(0, 1).index_select(0, flat)
+                out.append(rows.view(bsize, k, *rows.shape[1:]))
+            gates.append(r.weights.to(adapters.up_weight.dtype))
+        w = torch.cat(gates, dim=1) if len(gates) > 1 else gates[0]  # (B, K)
+        cat = (lambda parts: torch.cat(parts, dim=1)) if len(gates) > 1 else (lambda parts: parts[0])
+        w_down, w_up = cat(downs), cat(ups)  # (B, K, d, b), (B, K, b, d)
         bsize, k, d, b = w_down.shape
         return FusedDelta(
             w_down=w_down.permute(0, 2, 1, 3).reshape(bsize, d, k * b),
-            b_down=torch.cat(down_bias, dim=1).reshape(bsize, 1, k * b),
-            w_up=torch.cat(ups, dim=1).reshape(bsize, k * b, d),
-            b_up=sum(up_bias)[:, None, :],
+            b_down=cat(down_bias).reshape(bsize, 1, k * b),
+            w_up=(w_up * w[..., None, None]).reshape(bsize, k * b, d),
+            b_up=torch.bmm(w[:, None, :], cat(up_bias)),  # (B, 1, d): sum_i w_i b_up_i
         )
 
 
@@ -162,6 +172,24 @@ class FusedDelta:
         return y if y.dtype == dtype else y.to(dtype)
 
 
+def _pool_frequencies(routing: Routing, num_pools: int) -> Tensor:
+    """(num_pools, A) activation frequencies of every pool (zeros for a pool without samples).
+
+    The value is the hard frequency; its gradient is taken straight through from k times the mean
+    dense router probabilities of the pool. Sums over a pool's samples are one matmul with the
+    one-hot pool matrix (no data-dependent shapes, no host sync).
+    """
+    gates = routing.gates
+    soft_src = routing.probs if routing.probs is not None else gates
+    top_k = routing.indices.shape[1]
+    hits = torch.zeros_like(soft_src).scatter_(-1, routing.indices, 1.0)
+    onehot = F.one_hot(routing.pool, num_pools).to(soft_src.dtype)  # (B, P)
+    sums = onehot.t() @ torch.cat([hits, soft_src * top_k], dim=1)  # (P, 2A)
+    counts = onehot.sum(dim=0).clamp_min(1.0)[:, None]
+    freq, soft = (sums / counts).split(gates.shape[1], dim=1)
+    return freq.detach().float() + (soft - soft.detach()).float()
+
+
 def activation_frequency(routing: Routing, num_pools: int) -> tuple[Tensor, Tensor]:
     """alpha of the paper's eq. 10 for every pool that has samples in the batch.
 
@@ -170,18 +198,8 @@ def activation_frequency(routing: Routing, num_pools: int) -> tuple[Tensor, Tens
     gradient, so its gradient is taken straight through from k times the mean dense router
     probabilities of the pool (same expectation scale): the value is exactly the frequency.
     """
-    bsize, size = routing.gates.shape
-    device = routing.gates.device
-    hits = torch.zeros(bsize, size, device=device).scatter(-1, routing.indices, 1.0)
-    counts = torch.bincount(routing.pool, minlength=num_pools)
-    present = torch.nonzero(counts > 0).flatten()
-    denom = counts[present, None].float()
-    freq = torch.zeros(num_pools, size, device=device).index_add(0, routing.pool, hits)[present] / denom
-    soft_src = routing.probs if routing.probs is not None else routing.gates
-    top_k = routing.indices.shape[1]
-    soft = torch.zeros(num_pools, size, device=device, dtype=soft_src.dtype)
-    soft = soft.index_add(0, routing.pool, soft_src)[present] / denom.to(soft_src.dtype) * top_k
-    return present, freq + (soft - soft.detach()).float()
+    present = torch.nonzero(torch.bincount(routing.pool, minlength=num_pools) > 0).flatten()
+    return present, _pool_frequencies(routing, num_pools)[present]
 
 
 def load_balance_floor(pool_size: int, top_k: int) -> float:
@@ -205,7 +223,8 @@ def load_balance_loss(routes: list[dict], num_pools: dict[str, int]) -> Tensor:
     total = None
     for layer_routes in routes:
         for name, routing in layer_routes.items():
-            _, alpha = activation_frequency(routing, num_pools[name])
+            # every pool: one without samples has alpha = 0, so Var = 0 (it contributes nothing)
+            alpha = _pool_frequencies(routing, num_pools[name])
             term = alpha.var(dim=1, unbiased=False).sum() / num_pools[name]
             total = term if total is None else total + term
     if total is None:

@@ -45,6 +45,7 @@ from .gripper_tokenizer import (
     build_gripper_conditioner,
 )
 from .moa import DualMoA, load_balance_loss
+from .model_card import gvla_model_card, random_weights_warning
 from .vocabulary import (
     GripperVocabularyError,
     adaptation_sources,
@@ -83,10 +84,9 @@ class GVLAPolicy(PreTrainedPolicy):
             dataset_meta = getattr(config, "_runtime_dataset_meta", None)
         config.validate_features()
         config.resolve_vocabulary(dataset_meta)
-        if dataset_meta is not None and not config.decode_unused_streams and hasattr(dataset_meta, "video_keys"):
-            from .dataset_streams import skip_unused_streams
+        from .dataset_streams import select_streams_for
 
-            skip_unused_streams(dataset_meta, config.image_features)  # no depth decoding for training
+        select_streams_for(config, dataset_meta)  # the dataset decodes only the streams read here
         self.config = config
         self.backbone_config = config.backbone_config()
         self.rtc_processor = RTCProcessor(config.rtc_config) if config.rtc_config is not None else None
@@ -134,11 +134,54 @@ class GVLAPolicy(PreTrainedPolicy):
             self.model.sample_actions = torch.compile(self.model.sample_actions, mode=config.compile_mode)
             self.model.forward = torch.compile(self.model.forward, mode=config.compile_mode)
         if load_pretrained_weights:
+            warning = random_weights_warning(config)
+            if warning is not None:
+                logger.warning("GVLA: %s", warning)
             self._load_initial_weights()
             self._init_adapted_instances()
         self._apply_train_mode()
         self._inference_cache: dict = {}
         self.reset()
+
+    # ------------------------------------------------------------------------------------------------
+    # Model card, PEFT
+    # ------------------------------------------------------------------------------------------------
+    def _save_pretrained(self, save_directory: Path, state_dict: dict[str, Tensor] | None = None) -> None:
+        """LeRobot's files plus README.md, the gvla model card (see :mod:`lerobot_gvla.model_card`)."""
+        super()._save_pretrained(save_directory, state_dict=state_dict)
+        try:
+            card = gvla_model_card(self, None, self.config.license, self.config.tags)
+            card.save(str(Path(save_directory) / "README.md"))
+        except Exception as err:  # the card is documentation: it never fails a checkpoint save
+            logger.warning("GVLA: no model card written (%s: %s)", type(err).__name__, err)
+
+    def generate_model_card(
+        self,
+        dataset_repo_id: str,
+        model_type: str,
+        license: str | None,
+        tags: list[str] | None,
+        cfg=None,
+        dataset_meta=None,
+    ):
+        """The card ``push_model_to_hub`` uploads: LeRobot's, with the gvla section."""
+        card = gvla_model_card(self, dataset_repo_id, license, tags, cfg=cfg, dataset_meta=dataset_meta)
+        card.validate()
+        return card
+
+    def _get_default_peft_targets(self) -> dict:
+        """LoRA targets for ``lerobot-train --peft``: pi0.5's (the action expert's q/v projections
+        and the action / state projections) while the gripper components stay fully trainable."""
+        common = "state_proj|action_in_proj|action_out_proj|action_time_mlp_in|action_time_mlp_out"
+        return {
+            "target_modules": rf"(.*\.gemma_expert\..*\.self_attn\.(q|v)_proj|model\.({common}))",
+            "modules_to_save": self._gripper_module_names(),
+        }
+
+    def _gripper_module_names(self) -> list[str]:
+        """The gripper components as PEFT ``modules_to_save`` names (MoA: one per adapted layer)."""
+        names = [m for m in ("gripper_conditioner", "gripper_head") if getattr(self, m, None) is not None]
+        return names + ([f"moa.{layer}" for layer in self.moa] if self.moa is not None else [])
 
     # ------------------------------------------------------------------------------------------------
     # Weights

@@ -323,6 +323,7 @@ def resolve_vocabulary(config: GVLAConfig, dataset_meta: Any | None = None) -> N
         if info is not None:
             check_dataset_consistency(dataset_meta, info, config.gripper_instance_types)
             seen = [dict(zip(GRIPPER_LEVELS, t, strict=True)) for t in dataset_grippers(dataset_meta, info)]
+            _fixed_gripper_from_dataset(config, seen)
         elif config.fixed_gripper is not None:
             seen = [{level: config.fixed_gripper[level] for level in GRIPPER_LEVELS}]
         else:
@@ -333,6 +334,22 @@ def resolve_vocabulary(config: GVLAConfig, dataset_meta: Any | None = None) -> N
                 "with --policy.gripper_tokenizer=none"
             )
         config.trained_grippers = merge_grippers(config.trained_grippers, seen)
+
+
+def _fixed_gripper_from_dataset(config: GVLAConfig, seen: list[dict[str, str]]) -> None:
+    """A single-gripper training dataset is the gripper a robot without gripper keys runs as.
+
+    Only when the user set no ``fixed_gripper`` (or it came from an earlier dataset, e.g. the
+    checkpoint this run fine-tunes): with one (platform, type, instance) in the data it becomes
+    ``fixed_gripper``; with several, a dataset-given one is cleared.
+    """
+    if config.fixed_gripper is not None and not config.fixed_gripper_from_dataset:
+        return
+    if len(seen) == 1:
+        config.fixed_gripper = dict(seen[0])
+        config.fixed_gripper_from_dataset = True
+    elif config.fixed_gripper_from_dataset:
+        config.fixed_gripper, config.fixed_gripper_from_dataset = None, False
 
 
 def _taxonomy_vocabulary(config: GVLAConfig, info: DatasetGripperInfo | None) -> None:

@@ -1,0 +1,279 @@
+"""GVLA's fast paths keep their results, and a gvla run decodes only the streams the policy reads.
+
+* Video streams: a LeRobotDataset with RGB and depth videos, the policy made the way
+  ``lerobot-train`` makes it (``make_policy`` on ``dataset.meta``), samples read through LeRobot's
+  own ``DatasetReader`` / ``DataLoader``; LeRobot's ``decode_video_frames`` is counted per stream.
+* Model: the fused / dense MoA and the load-balance frequencies equal their plain definitions.
+"""
+
+from __future__ import annotations
+
+import pickle
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from gvla_helpers import tiny_kwargs
+from lerobot.datasets import LeRobotDataset, LeRobotDatasetMetadata, dataset_reader
+from lerobot.datasets.factory import resolve_delta_timestamps
+from lerobot.policies.factory import make_policy, make_pre_post_processors
+
+from lerobot_gvla import dataset_streams
+from lerobot_gvla.configuration_gvla import GVLAConfig
+from miga_taxonomy import GRIPPER_KEYS, GRIPPER_LEVELS, default_taxonomy, vocabulary_feature
+
+IMG = 32
+RGB = ["observation.images.front", "observation.images.wrist"]
+DEPTH = ["observation.images.front_depth", "observation.images.wrist_depth"]
+SIDE = "observation.images.side"  # an RGB camera a policy may leave out of its inputs
+GRIPPERS = [("franka_panda", "franka_hand"), ("ur10", "ur10_suction_cup")]
+
+
+def _video(channels: int, depth: bool = False) -> dict:
+    ft = {"dtype": "video", "shape": (IMG, IMG, channels), "names": ["height", "width", "channels"]}
+    if depth:
+        ft["info"] = {"is_depth_map": True}
+    return ft
+
+
+def _make_video_dataset(root: Path, side_camera: bool = False) -> LeRobotDataset:
+    """Two short episodes: RGB front / wrist videos, their depth videos, gripper ids with vocabularies."""
+    tax = default_taxonomy()
+    vocab = tax.vocabulary()
+    feats = {key: _video(3) for key in RGB + ([SIDE] if side_camera else [])}
+    feats.update({key: _video(1, depth=True) for key in DEPTH})
+    feats["observation.state"] = {"dtype": "float32", "shape": (8,), "names": None}
+    feats["action"] = {"dtype": "float32", "shape": (7,), "names": None}
+    for level in GRIPPER_LEVELS:
+        feats[GRIPPER_KEYS[level]] = vocabulary_feature(vocab[level])
+    ds = LeRobotDataset.create("test/streams", fps=10, features=feats, root=root, use_videos=True)
+    rng = np.random.default_rng(0)
+    for platform, instance in GRIPPERS:
+        for _ in range(6):
+            frame = {key: rng.integers(0, 255, (IMG, IMG, 3), dtype=np.uint8) for key in feats if key in RGB}
+            if side_camera:
+                frame[SIDE] = rng.integers(0, 255, (IMG, IMG, 3), dtype=np.uint8)
+            frame.update({key: rng.uniform(0.2, 2.0, (IMG, IMG, 1)).astype(np.float32) for key in DEPTH})
+            ids = {"platform": platform, "type": tax.type_of(instance), "instance": instance}
+            frame.update({GRIPPER_KEYS[lv]: np.array([vocab[lv].index(ids[lv])]) for lv in GRIPPER_LEVELS})
+            frame["observation.state"] = rng.normal(size=8).astype(np.float32)
+            frame["action"] = rng.normal(size=7).astype(np.float32)
+            frame["task"] = "pick up the red cube"
+            ds.add_frame(frame)
+        ds.save_episode()
+    ds.finalize()
+    return LeRobotDataset("test/streams", root=root)
+
+
+@pytest.fixture(scope="module")
+def video_root(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("streams") / "ds"
+    _make_video_dataset(root)
+    return root
+
+
+@pytest.fixture
+def decoded(monkeypatch) -> Counter:
+    """Counts LeRobot's decode_video_frames calls per stream, through the real decoder."""
+    calls: Counter = Counter()
+    real = dataset_reader.decode_video_frames
+
+    def counting(video_path, *args, **kwargs):
+        parts = Path(video_path).parts
+        calls[parts[parts.index("videos") + 1]] += 1
+        return real(video_path, *args, **kwargs)
+
+    monkeypatch.setattr(dataset_reader, "decode_video_frames", counting)
+    return calls
+
+
+def _config(**overrides) -> GVLAConfig:
+    return GVLAConfig(**tiny_kwargs(chunk_size=2, n_action_steps=2, **overrides))
+
+
+def _dataset(root: Path, **kwargs) -> LeRobotDataset:
+    """What lerobot-train's make_dataset builds: the policy's action chunk, uint8 frames."""
+    meta = LeRobotDatasetMetadata("test/streams", root=root)
+    delta = resolve_delta_timestamps(_config(), meta)
+    return LeRobotDataset("test/streams", root=root, return_uint8=True, delta_timestamps=delta, **kwargs)
+
+
+def _gvla(ds: LeRobotDataset, **overrides):
+    torch.manual_seed(0)
+    return make_policy(_config(**overrides), ds_meta=ds.meta)
+
+
+def _first_batch(ds: LeRobotDataset, **loader_kwargs) -> dict:
+    loader = torch.utils.data.DataLoader(ds, batch_size=4, shuffle=False, **loader_kwargs)
+    return next(iter(loader))
+
+
+def test_gvla_run_decodes_no_depth_and_batches_feed_the_policy(video_root, decoded):
+    ds = _dataset(video_root)
+    policy = _gvla(ds)
+    assert set(policy.config.image_features) == set(RGB)
+    assert dataset_streams.decoded_streams(ds.meta).skipped == tuple(DEPTH)
+    batch = _first_batch(ds)
+    assert decoded.keys() == set(RGB), decoded  # the depth decoder was never called
+    assert all(decoded[key] == 4 for key in RGB), decoded
+    assert not set(DEPTH) & set(batch)
+    # everything the policy needs is there: the processed batch trains
+    for key in RGB:
+        batch[key] = batch[key].float() / 255.0  # as lerobot-train does for uint8 cameras
+    pre, _ = make_pre_post_processors(policy.config, dataset_stats=ds.meta.stats)
+    loss, parts = policy.forward(pre(batch))
+    assert torch.isfinite(loss) and parts["loss_gripper"] > 0
+    loss.backward()
+
+
+def test_decode_unused_streams_true_decodes_every_stream(video_root, decoded):
+    ds = _dataset(video_root)
+    _gvla(ds, decode_unused_streams=True)
+    assert dataset_streams.decoded_streams(ds.meta) is None
+    batch = _first_batch(ds)
+    assert decoded.keys() == set(RGB + DEPTH) and all(v == 4 for v in decoded.values()), decoded
+    assert batch[DEPTH[0]].shape == (4, 1, IMG, IMG)
+
+
+def test_datasets_without_a_gvla_policy_are_untouched(video_root, decoded):
+    ds = _dataset(video_root)  # no GVLA policy built on this metadata (another policy, another tool)
+    batch = _first_batch(ds)
+    assert decoded.keys() == set(RGB + DEPTH), decoded
+    assert set(RGB + DEPTH) <= set(batch)
+    # and the selection can be lifted again
+    dataset_streams.skip_unused_streams(ds.meta, RGB)
+    dataset_streams.decode_all_streams(ds.meta)
+    decoded.clear()
+    _first_batch(ds)
+    assert decoded.keys() == set(RGB + DEPTH), decoded
+
+
+def test_selection_reaches_spawned_loader_workers(video_root):
+    """lerobot-train's workers are spawned: they unpickle the dataset and must skip depth too."""
+    ds = _dataset(video_root)
+    _gvla(ds)
+    restored = pickle.loads(pickle.dumps(ds.meta))
+    assert dataset_streams.decoded_streams(restored).skipped == tuple(DEPTH)
+    batch = _first_batch(ds, num_workers=1, multiprocessing_context="spawn")
+    assert set(RGB) <= set(batch) and not set(DEPTH) & set(batch)
+
+
+def test_unused_rgb_camera_is_skipped_unless_transforms_need_it(tmp_path, decoded):
+    root = tmp_path / "ds"
+    _make_video_dataset(root, side_camera=True)
+    ds = _dataset(root)
+    dataset_streams.skip_unused_streams(ds.meta, RGB)  # a policy that reads front and wrist only
+    _first_batch(ds)
+    assert decoded.keys() == set(RGB), decoded
+    # LeRobot's image-transform loop reads every RGB camera of a sample: then the side camera is decoded
+    from lerobot.transforms import ImageTransforms, ImageTransformsConfig
+
+    with_transforms = _dataset(root, image_transforms=ImageTransforms(ImageTransformsConfig(enable=True)))
+    dataset_streams.skip_unused_streams(with_transforms.meta, RGB)
+    decoded.clear()
+    batch = _first_batch(with_transforms)
+    assert decoded.keys() == set(RGB) | {SIDE}, decoded
+    assert SIDE in batch and not set(DEPTH) & set(batch)
+
+
+def test_rgb_cameras_are_kept_when_the_policy_names_cameras_the_dataset_lacks(video_root):
+    """A renamed camera (rename_map) may be fed from any RGB stream: only depth is skipped then."""
+    meta = _dataset(video_root).meta
+    assert dataset_streams.streams_to_skip(meta, ["observation.images.top"]) == (DEPTH, [])
+    assert dataset_streams.streams_to_skip(meta, [RGB[0]]) == (DEPTH, [RGB[1]])
+    # the policy's own empty cameras are not dataset streams
+    assert dataset_streams.streams_to_skip(meta, [*RGB, "observation.images.empty_camera_0"]) == (DEPTH, [])
+
+
+def test_seam_in_lerobots_reader_is_intact():
+    """Fails when a LeRobot upgrade changes the DatasetReader methods the selection wraps."""
+    dataset_streams.check_lerobot_seam()
+    from lerobot.datasets.dataset_reader import DatasetReader
+
+    assert DatasetReader._get_query_timestamps.__wrapped__ is dataset_streams._original_query_timestamps
+
+
+# --------------------------------------------------------------------------------------------------
+# Model fast paths
+# --------------------------------------------------------------------------------------------------
+def _dual_moa(seed: int = 0):
+    from lerobot_gvla.moa import DualMoA
+
+    torch.manual_seed(seed)
+    moa = DualMoA(
+        dim=12,
+        key_dim=8,
+        num_platforms=3,
+        num_types=4,
+        platform_pool_size=4,
+        gripper_pool_size=3,
+        top_k=2,
+        bottleneck=5,
+        router_hidden_dim=16,
+    )
+    with torch.no_grad():
+        for p in moa.parameters():
+            p.normal_()
+    return moa
+
+
+def test_fused_adapters_have_the_reference_gradients():
+    """prepare() gathers rows with index_select: values and every gradient match AdapterPools.forward."""
+    moa = _dual_moa()
+    keys = (torch.randn(6, 8, requires_grad=True), torch.randn(6, 8, requires_grad=True))
+    platform, gtype = torch.tensor([0, 2, 1, 2, 0, 0]), torch.tensor([1, 0, 3, 1, 1, 2])
+    x = torch.randn(6, 5, 12, requires_grad=True)
+    grads = []
+    for path in ("fused", "reference"):
+        moa.zero_grad()
+        x.grad = None
+        for k in keys:
+            k.grad = None
+        routes = moa.route(*keys, platform, gtype)
+        y = moa.prepare(routes)(x) if path == "fused" else moa.delta(x, routes)
+        (y * torch.linspace(-1, 1, 12)).sum().backward()
+        grads.append(
+            [x.grad.clone(), *(k.grad.clone() for k in keys)] + [p.grad.clone() for p in moa.parameters()]
+        )
+    for fused, reference in zip(*grads, strict=True):
+        assert torch.allclose(fused, reference, atol=1e-4, rtol=1e-4)
+    # the gates reach the routers through the fused path too
+    assert grads[0][1].abs().sum() > 0 and grads[0][2].abs().sum() > 0
+
+
+def _reference_eq10(routing, num_pools: int) -> torch.Tensor:
+    """Var of the activation frequencies of the pools present, straight-through, one pool at a time."""
+    size = routing.gates.shape[1]
+    top_k = routing.indices.shape[1]
+    total = torch.zeros(())
+    for pool in routing.pool.unique().tolist():
+        rows = routing.pool == pool
+        hard = torch.zeros(size).index_add(0, routing.indices[rows].flatten(), torch.ones(rows.sum() * top_k))
+        hard = hard / rows.sum()
+        soft = routing.probs[rows].mean(dim=0) * top_k
+        total = total + (hard + soft - soft.detach()).var(unbiased=False)
+    return total / num_pools
+
+
+def test_load_balance_loss_over_all_pools_equals_eq10_of_the_pools_present():
+    """The one-hot formulation (no host sync) gives eq. 10's value exactly and its gradient."""
+    from lerobot_gvla.moa import activation_frequency, load_balance_loss
+
+    moa = _dual_moa(1)
+    keys = (torch.randn(7, 8), torch.randn(7, 8))
+    platform, gtype = (
+        torch.tensor([0, 0, 2, 2, 2, 0, 0]),
+        torch.tensor([3, 3, 1, 3, 1, 1, 3]),
+    )  # pools 1, 3 absent
+    routes = moa.route(*keys, platform, gtype)
+    value = load_balance_loss([routes], {"platform": 3, "gripper": 4})
+    expected = _reference_eq10(routes["platform"], 3) + _reference_eq10(routes["gripper"], 4)
+    assert value.item() == pytest.approx(expected.item(), abs=1e-7)
+    grads = torch.autograd.grad(value, list(moa.parameters()), allow_unused=True, retain_graph=True)
+    ref = torch.autograd.grad(expected, list(moa.parameters()), allow_unused=True)
+    used = [(g, r) for g, r in zip(grads, ref, strict=True) if r is not None]
+    assert used and all(torch.allclose(g, r, atol=1e-6) for g, r in used)
+    present, alpha = activation_frequency(routes["gripper"], 4)
+    assert present.tolist() == [1, 3] and torch.allclose(alpha.sum(dim=1), torch.full((2,), 2.0))
