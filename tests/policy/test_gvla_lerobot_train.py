@@ -66,24 +66,26 @@ def test_lerobot_train_checkpoint_resume_adapt_and_eval_load(tmp_path):
         "--num_workers=0",
     ]
     log = _run(
-        [*TINY, *FAST, *common, f"--output_dir={out}", "--steps=20", "--save_freq=10", "--log_freq=5"],
+        [*TINY, *FAST, *common, f"--output_dir={out}", "--steps=40", "--save_freq=20", "--log_freq=5"],
         tmp_path / "a.log",
     )
     for part in ("loss_action", "loss_gripper", "loss_lb"):
-        assert len(_logged(log, part)) == 4, part
+        assert len(_logged(log, part)) == 8, part
     losses, gripper = _logged(log, "loss"), _logged(log, "loss_gripper")
-    assert len(losses) == 4 and losses[-1] < losses[0], losses
-    assert gripper[-1] < gripper[0], gripper
+    # one batch's flow-matching loss is noisy (random noise and time per sample): compare the first and
+    # the last two log periods (5 steps each)
+    assert len(losses) == 8 and sum(losses[-2:]) < sum(losses[:2]), losses
+    assert sum(gripper[-2:]) < sum(gripper[:2]), gripper
     ckpt = out / "checkpoints" / "last" / "pretrained_model"
     assert (ckpt / "model.safetensors").is_file() and (ckpt / "policy_preprocessor.json").is_file()
     assert "gvla_gripper_processor" in (ckpt / "policy_preprocessor.json").read_text()
 
     # resume from the last checkpoint
     log = _run(
-        [f"--config_path={ckpt / 'train_config.json'}", "--resume=true", "--steps=26"], tmp_path / "b.log"
+        [f"--config_path={ckpt / 'train_config.json'}", "--resume=true", "--steps=46"], tmp_path / "b.log"
     )
-    assert "step:25 " in log
-    assert (out / "checkpoints" / "000026").is_dir()
+    assert "step:45 " in log
+    assert (out / "checkpoints" / "000046").is_dir()
 
     # adapt the checkpoint to an unseen parallel-jaw gripper, training only the gripper parts
     vocab = default_taxonomy().vocabulary()
