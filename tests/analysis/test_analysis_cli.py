@@ -10,6 +10,7 @@ import pytest
 from analysis_testlib import REPO_ID, analysis_dataset, save_checkpoint
 
 from lerobot_gvla.analysis.cli import main
+from miga_taxonomy import default_taxonomy
 
 VARIANTS = [
     ("gvla", {}),
@@ -78,7 +79,8 @@ def test_every_variant_end_to_end(tmp_path, dataset, tokenizer, extra):
         assert {"franka_hand", "ur10_suction_cup", "robotiq_3f"} <= set(capd["grippers"]), capd
         assert (out / "embedding_heatmap.png").is_file()
         sim = result["embeddings"]["similarity"]
-        assert len(sim) == len(result["embeddings"]["grippers"]) == 8
+        # one row per instance of the checkpoint vocabulary (the whole taxonomy)
+        assert len(sim) == len(result["embeddings"]["grippers"]) == len(default_taxonomy().instance_names)
     if tokenizer == "padding":
         assert result["embeddings"]["type_clustering"] == pytest.approx(0.0, abs=1e-6)  # one shared sequence
 
