@@ -25,6 +25,7 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import lerobot_policy_gvla  # noqa: F401  (what LeRobot's plugin discovery imports: registers gvla)
+from cli_testlib import TINY_GVLA_ARGS
 from miga_taxonomy import GRIPPER_KEYS, GRIPPER_LEVELS, default_taxonomy, feature_vocabulary
 
 pytest.importorskip("accelerate", reason="lerobot-train needs accelerate (lerobot[training])")
@@ -32,20 +33,8 @@ pytest.importorskip("accelerate", reason="lerobot-train needs accelerate (lerobo
 BIN = Path(sys.executable).parent
 IMG = 48
 TINY = [
-    "--policy.type=gvla",
-    "--policy.backbone_size=tiny",
-    "--policy.device=cpu",
-    "--policy.push_to_hub=false",
-    "--policy.chunk_size=4",
-    "--policy.n_action_steps=4",
+    *TINY_GVLA_ARGS,
     "--policy.num_inference_steps=2",
-    "--policy.tiny_width=64",
-    "--policy.tiny_depth=2",
-    "--policy.tiny_expert_width=32",
-    "--policy.tiny_vision_width=32",
-    "--policy.tiny_vision_depth=1",
-    "--policy.tiny_vision_heads=2",
-    "--policy.tiny_patch_size=16",
     "--policy.optimizer_lr=3e-4",
     "--policy.scheduler_warmup_steps=1",
 ]

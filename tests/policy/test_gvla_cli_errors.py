@@ -18,21 +18,11 @@ import pytest
 from gvla_helpers import make_dataset, make_policy
 from lerobot.configs import PreTrainedConfig
 
+from cli_testlib import TINY_GVLA_ARGS
+
 BIN = Path(sys.executable).parent
 TINY = [
-    "--policy.type=gvla",
-    "--policy.backbone_size=tiny",
-    "--policy.device=cpu",
-    "--policy.push_to_hub=false",
-    "--policy.chunk_size=4",
-    "--policy.n_action_steps=4",
-    "--policy.tiny_width=64",
-    "--policy.tiny_depth=2",
-    "--policy.tiny_expert_width=32",
-    "--policy.tiny_vision_width=32",
-    "--policy.tiny_vision_depth=1",
-    "--policy.tiny_vision_heads=2",
-    "--policy.tiny_patch_size=16",
+    *TINY_GVLA_ARGS,
     "--wandb.enable=false",
     "--num_workers=0",
     "--batch_size=2",

@@ -13,23 +13,12 @@ import pytest
 import torch
 from gvla_helpers import make_dataset
 
+from cli_testlib import TINY_GVLA_ARGS
 from miga_taxonomy import default_taxonomy
 
 LEROBOT_TRAIN = shutil.which("lerobot-train", path=str(Path(sys.executable).parent)) or "lerobot-train"
 TINY = [
-    "--policy.type=gvla",
-    "--policy.backbone_size=tiny",
-    "--policy.device=cpu",
-    "--policy.push_to_hub=false",
-    "--policy.chunk_size=4",
-    "--policy.n_action_steps=4",
-    "--policy.tiny_width=64",
-    "--policy.tiny_depth=2",
-    "--policy.tiny_expert_width=32",
-    "--policy.tiny_vision_width=32",
-    "--policy.tiny_vision_depth=1",
-    "--policy.tiny_vision_heads=2",
-    "--policy.tiny_patch_size=16",
+    *TINY_GVLA_ARGS,
 ]
 
 pytest.importorskip("accelerate", reason="lerobot-train needs accelerate (lerobot[training])")

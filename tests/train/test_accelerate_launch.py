@@ -23,6 +23,7 @@ import torch
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
+from cli_testlib import TINY_GVLA_ARGS
 from miga_taxonomy import GRIPPER_KEYS, GRIPPER_LEVELS
 
 pytest.importorskip("accelerate", reason="lerobot-train needs accelerate (lerobot[training])")
@@ -31,20 +32,8 @@ BIN = Path(sys.executable).parent
 PROBE = Path(__file__).with_name("ddp_train_probe.py")
 REPO_ID = "test/ddp"
 TINY = [
-    "--policy.type=gvla",
-    "--policy.backbone_size=tiny",
-    "--policy.device=cpu",
-    "--policy.push_to_hub=false",
-    "--policy.chunk_size=4",
-    "--policy.n_action_steps=4",
+    *TINY_GVLA_ARGS,
     "--policy.num_inference_steps=2",
-    "--policy.tiny_width=64",
-    "--policy.tiny_depth=2",
-    "--policy.tiny_expert_width=32",
-    "--policy.tiny_vision_width=32",
-    "--policy.tiny_vision_depth=1",
-    "--policy.tiny_vision_heads=2",
-    "--policy.tiny_patch_size=16",
     "--policy.optimizer_lr=1e-3",
     "--policy.scheduler_warmup_steps=1",
 ]
