@@ -15,7 +15,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from lerobot_gvla.miga.info import composition
+from lerobot_gvla.miga.info import composition, gripper_task_rows
 from lerobot_gvla.miga.schema import MigaFormatError
 from lerobot_gvla.miga.swap import IN_PLACE_UPDATES, recover_all
 from lerobot_gvla.miga.writer import clean_stale_staging, ensure_writable_parent, staging_path
@@ -69,44 +69,21 @@ def composition_markdown(c: dict[str, Any]) -> str:
     """The composition of a MiGA dataset (``miga.info.composition``) as Markdown for a dataset card."""
     fails = 100 * c["failures"] / max(c["episodes"], 1)
     tasks = c["tasks"]
-    grippers = sorted(c["per_gripper"], key=lambda g: (c["per_gripper"][g].get("type") or "", g))
-    rows = []
-    for g in grippers:
-        pg = c["per_gripper"][g]
-        rows.append(
-            [
-                f"{g} ({pg.get('type')})",
-                *(c["cells"].get((g, t), 0) for t in tasks),
-                pg["episodes"],
-                f"{100 * pg['failures'] / max(pg['episodes'], 1):.1f} %",
-                pg["frames"],
-                ", ".join(pg["platforms"]),
-            ]
-        )
-    rows.append(
-        [
-            "**total**",
-            *(sum(c["cells"].get((g, t), 0) for g in grippers) for t in tasks),
-            c["episodes"],
-            f"{fails:.1f} %",
-            c["frames"],
-            "",
-        ]
-    )
+    header, rows = gripper_task_rows(c, total_label="**total**")
     parts = [
         "A multi-gripper (MiGA) dataset: every episode names its gripper (platform, type, instance) in "
         "`observation.gripper.*` and in `meta/miga.json`; train it with the `gvla` policy "
         "(`lerobot-train --policy.type=gvla --dataset.repo_id=<this repo>`).",
         "",
         f"**{c['episodes']} episodes**, {c['frames']} frames at {c['fps']} fps "
-        f"({c['duration_s'] / 60:.1f} min), **{len(grippers)} grippers x {len(tasks)} tasks**; "
+        f"({c['duration_s'] / 60:.1f} min), **{len(c['per_gripper'])} grippers x {len(tasks)} tasks**; "
         f"failures {c['failures']} ({fails:.1f} %). MiGA format {c['format_version']}.",
         "",
         f"Cameras: {', '.join(c['cameras']) or '-'}; depth: {', '.join(c['depth_cameras']) or '-'}.",
         "",
         "### Episodes per gripper x task",
         "",
-        _md_table(["gripper (type)", *tasks, "episodes", "failures", "frames", "platforms"], rows),
+        _md_table(header, rows),
     ]
     if c["substeps"]:
         parts += [

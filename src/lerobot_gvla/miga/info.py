@@ -91,9 +91,24 @@ def format_composition(c: dict[str, Any]) -> str:
         "",
         "Episodes per gripper x task",
     ]
+    header, rows = gripper_task_rows(c)
+    lines.append(_table(header, rows))
+    lines += ["", "Sub-steps"]
+    lines.append(
+        _table(
+            ["sub-step", "segments", "frames"],
+            [[k, v["segments"], v["frames"]] for k, v in c["substeps"].items()],
+        )
+    )
+    return "\n".join(lines)
+
+
+def gripper_task_rows(c: dict[str, Any], total_label: str = "total") -> tuple[list[str], list[list[Any]]]:
+    """The episodes-per-gripper-x-task table of a composition: its header and rows (the last a total),
+    shared by ``miga-info`` and the hub dataset card."""
     tasks = c["tasks"]
     grippers = sorted(c["per_gripper"], key=lambda g: (c["per_gripper"][g].get("type") or "", g))
-    rows = []
+    rows: list[list[Any]] = []
     for g in grippers:
         pg = c["per_gripper"][g]
         rows.append(
@@ -106,25 +121,17 @@ def format_composition(c: dict[str, Any]) -> str:
                 ", ".join(pg["platforms"]),
             ]
         )
-    total = [
-        "total",
-        *(sum(c["cells"].get((g, t), 0) for g in grippers) for t in tasks),
-        c["episodes"],
-        f"{100 * c['failures'] / max(c['episodes'], 1):.1f} %",
-        c["frames"],
-        "",
-    ]
-    lines.append(
-        _table(["gripper (type)", *tasks, "episodes", "failures", "frames", "platforms"], [*rows, total])
+    rows.append(
+        [
+            total_label,
+            *(sum(c["cells"].get((g, t), 0) for g in grippers) for t in tasks),
+            c["episodes"],
+            f"{100 * c['failures'] / max(c['episodes'], 1):.1f} %",
+            c["frames"],
+            "",
+        ]
     )
-    lines += ["", "Sub-steps"]
-    lines.append(
-        _table(
-            ["sub-step", "segments", "frames"],
-            [[k, v["segments"], v["frames"]] for k, v in c["substeps"].items()],
-        )
-    )
-    return "\n".join(lines)
+    return ["gripper (type)", *tasks, "episodes", "failures", "frames", "platforms"], rows
 
 
 def plot_composition(c: dict[str, Any], path: str | os.PathLike) -> Path:
