@@ -19,31 +19,11 @@ from miga_envs.robots import ARMS, check_gripper_fit, make_arm
 from miga_envs.scene import CAMERAS, DEPTH_FAR, build_scene
 from miga_envs.tasks.base import Task
 from miga_taxonomy import TaxonomyError, default_taxonomy
-from miga_taxonomy.keys import ENV_GRIPPER_KEY, GRIPPER_LEVELS
+from miga_taxonomy.keys import EEF_DELTA_ACTION_NAMES, EEF_STATE_NAMES, ENV_GRIPPER_KEY, GRIPPER_LEVELS
 
 OBS_TYPES = ("rgbd", "rgb", "state")
 #: action / state layouts: the 7-D end-effector delta, or LeRobot's joint-position layout
 ACTION_LAYOUTS = ("eef_delta", "joint_pos")
-#: names of the eef_delta layout's action and state components (what a dataset records)
-EEF_DELTA_ACTION_NAMES = (
-    "eef_delta_pos_x",
-    "eef_delta_pos_y",
-    "eef_delta_pos_z",
-    "eef_delta_axis_angle_x",
-    "eef_delta_axis_angle_y",
-    "eef_delta_axis_angle_z",
-    "gripper_command",
-)
-EEF_DELTA_STATE_NAMES = (
-    "eef_pos_x",
-    "eef_pos_y",
-    "eef_pos_z",
-    "eef_axis_angle_x",
-    "eef_axis_angle_y",
-    "eef_axis_angle_z",
-    "gripper_state_0",
-    "gripper_state_1",
-)
 #: joint_pos layout: ``gripper.pos`` runs from 0 (closed / suction on) to 100 (open / released)
 GRIPPER_POS_OPEN = 100.0
 _OBS_ALIASES = {"pixels_depth_agent_pos": "rgbd", "pixels_agent_pos": "rgb", "pixels": "rgb"}
@@ -371,7 +351,7 @@ class MigaEnv(gym.Env):
         else:
             self.action_space = spaces.Box(ACTION_LOW.copy(), ACTION_HIGH.copy(), dtype=np.float32)
             self.action_names = EEF_DELTA_ACTION_NAMES
-            self.state_names = EEF_DELTA_STATE_NAMES
+            self.state_names = EEF_STATE_NAMES
         self._gripper_command = -1.0
         n_env = len(self.task_def.environment_state(self.model, self.data))
         obs: dict[str, spaces.Space] = {

@@ -12,6 +12,8 @@ simulator can all share it.
 """
 
 from miga_taxonomy.keys import (
+    EEF_DELTA_ACTION_NAMES,
+    EEF_STATE_NAMES,
     ENV_GRIPPER_KEY,
     EPISODE_COLUMNS,
     GRIPPER_KEYS,
@@ -39,6 +41,8 @@ from miga_taxonomy.registry import (
 
 __all__ = [
     "DESCRIPTOR_FIELDS",
+    "EEF_DELTA_ACTION_NAMES",
+    "EEF_STATE_NAMES",
     "ENV_GRIPPER_KEY",
     "EPISODE_COLUMNS",
     "GRIPPER_KEYS",

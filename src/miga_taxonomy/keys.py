@@ -42,6 +42,29 @@ VOCABULARY_NAMES_KEY = "vocabulary"
 #: the environment's observation key holding the gripper identity dict
 ENV_GRIPPER_KEY = "gripper"
 
+#: per-dimension names of the MiGA end-effector layouts: the 8-D state and the 7-D eef-delta action
+#: (what a dataset records in its features' names and the simulator's ``state_names`` /
+#: ``action_names`` report for ``action_layout="eef_delta"``)
+EEF_STATE_NAMES: tuple[str, ...] = (
+    "eef_pos_x",
+    "eef_pos_y",
+    "eef_pos_z",
+    "eef_axis_angle_x",
+    "eef_axis_angle_y",
+    "eef_axis_angle_z",
+    "gripper_state_0",
+    "gripper_state_1",
+)
+EEF_DELTA_ACTION_NAMES: tuple[str, ...] = (
+    "eef_delta_pos_x",
+    "eef_delta_pos_y",
+    "eef_delta_pos_z",
+    "eef_delta_axis_angle_x",
+    "eef_delta_axis_angle_y",
+    "eef_delta_axis_angle_z",
+    "gripper_command",
+)
+
 #: per-episode metadata: extra columns of LeRobot's episodes table
 EPISODE_COLUMNS: dict[str, str] = {
     "platform": "miga/platform",

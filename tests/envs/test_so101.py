@@ -9,10 +9,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from miga_envs.env import EEF_DELTA_ACTION_NAMES, MigaEnv
+from miga_envs.env import MigaEnv
 from miga_envs.robots import make_arm, supported_grippers
 from miga_envs.robots.so101 import SO101_URDF_JOINTS
-from miga_taxonomy import TaxonomyError, default_taxonomy
+from miga_taxonomy import EEF_DELTA_ACTION_NAMES, TaxonomyError, default_taxonomy
 
 LEROBOT_SO101 = (
     "shoulder_pan.pos",

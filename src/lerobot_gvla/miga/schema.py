@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from miga_taxonomy import default_taxonomy, vocabulary_feature
+from miga_taxonomy import EEF_DELTA_ACTION_NAMES, EEF_STATE_NAMES, default_taxonomy, vocabulary_feature
 from miga_taxonomy.keys import EPISODE_COLUMNS as EPISODE_COLUMNS  # re-exported
 from miga_taxonomy.keys import GRIPPER_KEYS as GRIPPER_KEYS
 from miga_taxonomy.keys import GRIPPER_LEVELS as GRIPPER_LEVELS
@@ -52,25 +52,8 @@ ACTION_KEY = "action"
 DEFAULT_CAMERAS = ("front", "wrist")
 STATE_DIM = 8
 ACTION_DIM = 7
-STATE_NAMES = [
-    "eef_pos_x",
-    "eef_pos_y",
-    "eef_pos_z",
-    "eef_axis_angle_x",
-    "eef_axis_angle_y",
-    "eef_axis_angle_z",
-    "gripper_state_0",
-    "gripper_state_1",
-]
-ACTION_NAMES = [
-    "eef_delta_pos_x",
-    "eef_delta_pos_y",
-    "eef_delta_pos_z",
-    "eef_delta_axis_angle_x",
-    "eef_delta_axis_angle_y",
-    "eef_delta_axis_angle_z",
-    "gripper_command",
-]
+STATE_NAMES = list(EEF_STATE_NAMES)
+ACTION_NAMES = list(EEF_DELTA_ACTION_NAMES)
 IMAGE_NAMES = ["height", "width", "channels"]
 
 #: sub-step label used where no sub-step annotation exists (imported and tagged data)
