@@ -10,25 +10,12 @@ from __future__ import annotations
 
 import json
 
+from cli_testlib import TINY_GVLA_ARGS
 from conftest import ENV_ARGS, run_tool
 
-TINY_PI05 = [
-    "--policy.type=gvla",
-    "--policy.backbone=pi05",
-    "--policy.backbone_size=tiny",
-    "--policy.gripper_tokenizer=none",
-    "--policy.device=cpu",
-    "--policy.push_to_hub=false",
-    "--policy.chunk_size=4",
-    "--policy.n_action_steps=4",
-    "--policy.tiny_width=64",
-    "--policy.tiny_depth=2",
-    "--policy.tiny_expert_width=32",
-    "--policy.tiny_vision_width=32",
-    "--policy.tiny_vision_depth=1",
-    "--policy.tiny_vision_heads=2",
-    "--policy.tiny_patch_size=16",
-]
+# LeRobot's PI05 model with every gripper component off (the stock --policy.type=pi05 has no tiny
+# size and loads its tokenizer from the Hub)
+TINY_PI05 = [*TINY_GVLA_ARGS, "--policy.backbone=pi05", "--policy.gripper_tokenizer=none"]
 CELLS = ["Minimal__franka_panda__franka_hand", "Minimal__franka_panda__cobot_pump"]
 
 
