@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import stat
+import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -282,18 +285,70 @@ def test_slurm_resubmits_only_unfinished_shards(tmp_path, monkeypatch, capsys):
 
 
 # --- Ray --------------------------------------------------------------------------------------------
+_RAY_PROBE = """
+import ray
+ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+assert ray.get(ray.remote(lambda: 41).remote()) + 1 == 42
+ray.shutdown()
+"""
+
+
+# the module's plan, written by miga-generate's datatrove path on Ray (2 tasks at once, 3 shards)
+_RAY_GENERATE = """
+import json, sys
+sys.path.insert(0, {here!r})
+from miga_testlib import synthetic_plan
+from lerobot_gvla.miga.executors import ExecutorOptions
+from lerobot_gvla.miga.generate import generate
+plan = synthetic_plan("test/exec", **{{**json.loads({plan!r}), "num_shards": 3}})
+opts = ExecutorOptions(executor="ray", num_workers=2, mem_per_cpu_gb=0.5)
+s = generate(plan, {root!r}, executor=opts, progress=False)
+print(json.dumps({{k: s[k] for k in ("executor", "shards", "new_episodes")}}))
+"""
+
+
+def _run_group(cmd: list[str], timeout: float, env: dict) -> subprocess.CompletedProcess | None:
+    """Run ``cmd`` in its own process group; on timeout kill the whole group (Ray's daemons too)."""
+    proc = subprocess.Popen(
+        cmd, env=env, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        return None
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+
+
+@pytest.mark.timeout(900)
 def test_ray_local_instance(tmp_path, reference):
-    ray = pytest.importorskip(
+    """``--executor=ray`` on a local Ray instance writes the same dataset as one process.
+
+    Ray runs in a child process group with a short session folder, so a Ray that cannot start on this
+    machine (a sandbox without the shared memory or sockets it needs) is a skip with Ray's own words,
+    and a hang is killed, daemons included, instead of stalling the test run.
+    """
+    pytest.importorskip(
         "ray", reason="Ray is not installed (the optional extra: pip install 'lerobot_policy_gvla[ray]')"
     )
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    ray_tmp = Path(tempfile.mkdtemp(prefix="ray", dir="/tmp"))  # Ray's socket paths must stay < 108 bytes
+    env = {**os.environ, "RAY_TMPDIR": str(ray_tmp), "RAY_USAGE_STATS_ENABLED": "0"}
+    env.pop("RAY_ADDRESS", None)
     try:
+        probe = _run_group([sys.executable, "-c", _RAY_PROBE], timeout=180, env=env)
+        if probe is None or probe.returncode != 0:
+            said = "no answer in 180 s" if probe is None else (probe.stderr.strip().splitlines() or ["?"])[-1]
+            pytest.skip(f"Ray cannot start a local instance on this machine: {said}")
         root = tmp_path / "ds"
-        opts = ExecutorOptions(executor="ray", num_workers=2, mem_per_cpu_gb=0.5)
-        s = generate(_plan(num_shards=3), root, executor=opts, progress=False)
-        assert (s["executor"], s["shards"], s["new_episodes"]) == ("ray", 3, 12)
+        script = _RAY_GENERATE.format(here=str(Path(__file__).parent), plan=json.dumps(PLAN), root=str(root))
+        run = _run_group([sys.executable, "-c", script], timeout=600, env=env)
+        assert run is not None, "miga-generate --executor=ray did not finish in 600 s"
+        assert run.returncode == 0, run.stderr[-3000:]
+        summary = json.loads(run.stdout)
+        assert (summary["executor"], summary["shards"], summary["new_episodes"]) == ("ray", 3, 12)
     finally:
-        ray.shutdown()
+        shutil.rmtree(ray_tmp, ignore_errors=True)
     _assert_same(_content(root), reference)
 
 
