@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from miga_envs.collision import STATIC_CONAFFINITY, STATIC_CONTYPE, VISUAL_CONAFFINITY, VISUAL_CONTYPE
+from miga_envs.contact import GripperContacts
 from miga_envs.grippers.base import Gripper
 from miga_envs.robots.base import FLANGE_SITE, Arm
 from miga_envs.tasks.base import CONTACT_SOLIMP, CONTACT_SOLREF, SceneLayout, Task
@@ -84,21 +85,12 @@ class Scene:
         return self.gripper.tcp_site_id
 
     def __post_init__(self) -> None:
-        self._gripper_mask = np.zeros(self.model.ngeom, dtype=bool)
-        self._gripper_mask[self.gripper_geom_ids] = True
+        #: the gripper-contact queries (what tasks ask: touches, squeezing force)
+        self.contacts = GripperContacts(self.model, self.gripper_geom_ids)
 
     def gripper_touches(self, data: mujoco.MjData, body_id: int) -> bool:
         """Whether any geom of the gripper is in (active) contact with body ``body_id``."""
-        n = data.ncon
-        if n == 0:
-            return False
-        con = data.contact
-        g1, g2 = con.geom1[:n], con.geom2[:n]
-        active = con.exclude[:n] == 0
-        b = self.model.geom_bodyid
-        mask = self._gripper_mask
-        hit = (mask[g1] & (b[g2] == body_id)) | (mask[g2] & (b[g1] == body_id))
-        return bool(np.any(hit & active))
+        return self.contacts.touches_body(data, body_id)
 
 
 def _add_table(spec: mujoco.MjSpec) -> None:
@@ -190,7 +182,7 @@ def _setup_world(spec: mujoco.MjSpec, image_size: int, timestep: float) -> None:
 
 def wrist_camera_placement(gripper: Gripper, gripper_spec: mujoco.MjSpec) -> tuple[np.ndarray, np.ndarray]:
     """Wrist camera position and look-at target in the gripper base frame (see the constants)."""
-    if hasattr(gripper, "wrist_camera_pos") and hasattr(gripper, "wrist_camera_target"):
+    if gripper.wrist_camera_pos is not None and gripper.wrist_camera_target is not None:
         return np.asarray(gripper.wrist_camera_pos, float), np.asarray(gripper.wrist_camera_target, float)
     model = gripper_spec.compile()
     data = mujoco.MjData(model)

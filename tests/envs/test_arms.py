@@ -11,7 +11,7 @@ from envs_testlib import PLATFORMS
 
 from miga_envs.collision import VISUAL_CONAFFINITY, VISUAL_CONTYPE
 from miga_envs.robots import FLANGE_SITE, arm_names, make_arm
-from miga_envs.robots.franka_panda import PANDA_LIMITS, _read_chain, franka_assets_dir
+from miga_envs.robots.franka_panda import PANDA_LIMITS, franka_assets_dir, read_chain
 from miga_taxonomy import TaxonomyError, default_taxonomy
 
 
@@ -81,7 +81,7 @@ def test_published_joint_limits():
 def test_franka_comes_from_gymnasium_robotics():
     path = franka_assets_dir()
     assert "gymnasium_robotics" in str(path) and (path / "meshes" / "visual" / "link7.stl").is_file()
-    links = _read_chain()
+    links = read_chain()
     assert [lk["name"] for lk in links] == [f"link{i}" for i in range(8)]
     assert all(lk["mass"] > 0 for lk in links)
     arm = make_arm("franka_panda")

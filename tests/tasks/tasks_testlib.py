@@ -74,3 +74,10 @@ def random_actions_check(env, seconds: float = 2.0, seed: int = 3) -> None:
         assert np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel)), f"NaN at step {k}"
         assert np.all(np.isfinite(obs["environment_state"]))
     assert not warnings_of(d), f"MuJoCo warnings: {warnings_of(d)}"
+
+
+def evaluate_step(env) -> dict:
+    """Evaluate the task's rule as one more control step on a constructed state: the clock moves
+    one control period first (the lift-and-hold streak counts only when ``data.time`` moved)."""
+    env.data.time += env.control_dt
+    return env.task_def.evaluate(env.model, env.data)

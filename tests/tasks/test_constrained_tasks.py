@@ -7,11 +7,10 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from tasks_testlib import ONE_PER_TYPE, PLATFORMS, instances_of, make_env, random_actions_check, run_expert
+from tasks_testlib import PLATFORMS, instances_of, make_env, run_expert
 
 import miga_envs
 from miga_envs.tasks.constrained import LowShelf, NarrowBin, WallSlot
-from miga_taxonomy import TaxonomyError
 
 CONSTRAINED = (WallSlot, NarrowBin, LowShelf)
 CASES = [(cls.name, t) for cls in CONSTRAINED for t in cls.gripper_types]
@@ -51,42 +50,7 @@ def test_instruction_is_the_objective_and_platform_kwarg():
     env.close()
 
 
-@pytest.mark.parametrize(
-    ("task", "gripper", "gtype"),
-    [
-        ("WallSlot", "soft_2f", "soft"),
-        ("NarrowBin", "robotiq_3f", "three_finger"),
-        ("LowShelf", "inspire_hand", "dexterous"),
-    ],
-)
-def test_unsupported_gripper_is_a_clear_error(task, gripper, gtype):
-    with pytest.raises(TaxonomyError) as err:
-        gym.make(f"miga/{task}-v0", gripper=gripper, obs_type="state")
-    msg = str(err.value)
-    assert task in msg and gripper in msg and gtype in msg
-    for t in miga_envs.get_task_class(task).gripper_types:
-        assert t in msg
-
-
 # --- randomization ------------------------------------------------------------------------------------
-@pytest.mark.parametrize("task", [c.name for c in CONSTRAINED])
-def test_same_seed_same_initial_state_whatever_came_before(task):
-    a = make_env(task, "franka_hand")
-    b = make_env(task, "franka_hand")
-    oa, _ = a.reset(seed=7)
-    for s in (1, 2, 3):  # b sees other episodes first, and acts in them
-        b.reset(seed=s)
-        for _ in range(3):
-            b.step(b.action_space.sample())
-    ob, _ = b.reset(seed=7)
-    np.testing.assert_array_equal(oa["environment_state"], ob["environment_state"])
-    for field in ("geom_size", "geom_pos", "body_pos", "body_quat", "body_mass", "body_inertia"):
-        np.testing.assert_array_equal(getattr(a.model, field), getattr(b.model, field), err_msg=field)
-    assert a.task_description == b.task_description
-    oc, _ = b.reset(seed=8)
-    assert not np.array_equal(oa["environment_state"], oc["environment_state"])
-
-
 def test_wallslot_leaves_no_room_for_open_fingers():
     env = make_env("WallSlot", "ur10_suction_cup")
     for s in range(10):
@@ -95,7 +59,7 @@ def test_wallslot_leaves_no_room_for_open_fingers():
         assert 0.006 <= t.clearance <= 0.010  # < every finger's thickness (Franka pads + fingers: 16 mm)
         assert 2 * t.box_half[1] > 0.155  # longer than the widest aperture (Robotiq 3F)
         assert t.wall_height > 2 * t.box_half[2]  # the box top is below the walls' top
-        assert t.constraint_parts(env.model, env.data)["in_slot"]
+        assert t.report_parts(env.model, env.data)["in_slot"]
 
 
 def test_narrowbin_and_lowshelf_geometry():
@@ -106,7 +70,7 @@ def test_narrowbin_and_lowshelf_geometry():
         side_gap, end_gap = t.bin_inner - t.box_half[:2]
         assert 0.007 <= side_gap <= 0.010 and 0.05 <= end_gap <= 0.055
         assert 2 * t.box_half[2] - 0.0101 <= t.wall_height <= 2 * t.box_half[2] + 1e-9
-        assert t.constraint_parts(env.model, env.data)["in_bin"]
+        assert t.report_parts(env.model, env.data)["in_bin"]
     env = make_env("LowShelf", "ur10_suction_cup")
     sides = set()
     for s in range(12):
@@ -114,7 +78,7 @@ def test_narrowbin_and_lowshelf_geometry():
         t = env.task_def
         box = t.objects["object"].pos(env.data)
         assert 0.025 - 1e-9 <= t.underside_z - (box[2] + t.box_half[2]) <= 0.035 + 1e-3
-        assert t.constraint_parts(env.model, env.data)["under_shelf"]
+        assert t.report_parts(env.model, env.data)["under_shelf"]
         sides.add(int(np.sign(t.shelf_axis[1])))
     assert sides == {1, -1}
 
@@ -175,22 +139,7 @@ def test_a_foreign_strategy_fails_in_the_physics(task, gripper, foreign):
     assert not ok and not info["lifted"]
 
 
-# --- random actions -------------------------------------------------------------------------------------
-@pytest.mark.parametrize(("task", "gtype"), CASES)
-def test_random_actions_no_warning_no_nan(task, gtype):
-    random_actions_check(make_env(task, ONE_PER_TYPE[gtype]), seconds=2.0)
-
-
 # --- experts ------------------------------------------------------------------------------------------------
-@pytest.mark.parametrize(("task", "gtype"), CASES)
-def test_expert_succeeds_on_fixed_seeds(task, gtype):
-    env = make_env(task, ONE_PER_TYPE[gtype])
-    for seed in (0, 1):
-        ok, info, labels = run_expert(env, seed=seed)
-        assert ok, f"{task} / {ONE_PER_TYPE[gtype]} seed {seed}: {info} {labels}"
-        assert len(labels) >= 4
-
-
 def test_expert_substeps_are_gripper_specific():
     envs = [make_env("WallSlot", g) for g in ("franka_hand", "cobot_pump")]
     for e in envs:
@@ -222,14 +171,17 @@ PADS = {
 
 @pytest.mark.parametrize("instance", sorted(PADS))
 def test_aperture_table_matches_the_gripper_model(instance):
-    from miga_envs.experts.constrained import APERTURE, APERTURE_COMMANDS
+    from miga_envs.experts.primitives import APERTURE_COMMANDS
+    from miga_envs.grippers import GRIPPERS
+
+    table = GRIPPERS[instance].grasp.aperture_half_gaps
 
     env = make_env("Minimal", instance)
     env.reset(seed=0)
     m, d = env.model, env.data
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
     ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "gripper/" + n) for n in PADS[instance]]
-    for cmd, expected in zip(APERTURE_COMMANDS[::2], APERTURE[instance][::2], strict=True):
+    for cmd, expected in zip(APERTURE_COMMANDS[::2], table[::2], strict=True):
         a = np.zeros(7)
         a[6] = cmd
         for _ in range(30):

@@ -212,3 +212,24 @@ def test_primitives():
 def test_registry_is_not_polluted():
     assert all(isinstance(s, Strategy) for s in STRATEGIES.values())
     assert ("Minimal", "probe") not in STRATEGIES
+
+
+def test_a_gripper_without_a_grasp_value_is_an_error_naming_it(monkeypatch):
+    """Grasp parameters live on the gripper class; a missing one is never defaulted."""
+    import dataclasses
+
+    from miga_envs.grippers import FrankaHand, GraspParams, GripperError
+
+    env = gym.make("miga/ToolHandle-v0", gripper="franka_hand", obs_type="state")
+    env.reset(seed=0)
+    prof = gripper_profile(env)
+    assert prof.finger_half_width == FrankaHand.grasp.finger_half_width == 0.0105
+    bare = dataclasses.replace(prof, grasp=GraspParams(lift_speed=0.02))
+    with pytest.raises(GripperError, match=r"'franka_hand'.*'finger_half_width'"):
+        _ = bare.finger_half_width
+    # the expert planning the handle pinch reads the finger width: it refuses to guess
+    monkeypatch.setattr(FrankaHand, "grasp", GraspParams(lift_speed=0.02))
+    with pytest.raises(GripperError, match=r"'franka_hand'.*'finger_half_width'"):
+        obs, _ = env.reset(seed=0)
+        miga_envs.make_expert(env, seed=0).act(obs)
+    env.close()

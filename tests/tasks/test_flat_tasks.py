@@ -5,11 +5,10 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from tasks_testlib import ONE_PER_TYPE, PLATFORMS, make_env, random_actions_check, run_expert
+from tasks_testlib import PLATFORMS, evaluate_step, make_env, run_expert
 
 import miga_envs
 from miga_envs.tasks.flat import FlatBall, FlatCan, FlatCase
-from miga_taxonomy import TaxonomyError
 
 FLAT = (FlatCase, FlatBall, FlatCan)
 CASES = [(cls.name, t) for cls in FLAT for t in cls.gripper_types]
@@ -33,35 +32,6 @@ def test_gym_make_instruction_is_the_objective_and_the_gripper_has_its_own_text(
     assert "case" in u.task_description and "pump" not in u.task_description
     assert "pump" in u.gripper_description and "top face" in u.gripper_description
     env.close()
-
-
-@pytest.mark.parametrize(
-    ("task", "gripper", "missing"), [("FlatCase", "soft_2f", "soft"), ("FlatBall", "cobot_pump", "suction")]
-)
-def test_unsupported_gripper_is_a_clear_error(task, gripper, missing):
-    with pytest.raises(TaxonomyError) as err:
-        gym.make(f"miga/{task}-v0", gripper=gripper, obs_type="state")
-    msg = str(err.value)
-    assert task in msg and gripper in msg and missing in msg
-    for t in miga_envs.get_task_class(task).gripper_types:
-        assert t in msg
-
-
-@pytest.mark.parametrize("task", [c.name for c in FLAT])
-def test_same_seed_same_initial_state_whatever_came_before(task):
-    a = make_env(task, "franka_hand" if task != "FlatCase" else "robotiq_2f85")
-    b = make_env(task, "franka_hand" if task != "FlatCase" else "robotiq_2f85")
-    oa, _ = a.reset(seed=11)
-    for s in (1, 2, 3):  # b sees other episodes first, and steps in them
-        b.reset(seed=s)
-        b.step(b.action_space.sample())
-    ob, _ = b.reset(seed=11)
-    np.testing.assert_array_equal(oa["environment_state"], ob["environment_state"])
-    np.testing.assert_array_equal(a.model.geom_size, b.model.geom_size)
-    np.testing.assert_array_equal(a.model.body_mass, b.model.body_mass)
-    assert a.task_description == b.task_description
-    oc, _ = b.reset(seed=12)
-    assert not np.array_equal(oa["environment_state"], oc["environment_state"])
 
 
 def test_randomization_ranges():
@@ -94,15 +64,15 @@ def test_flatcase_rule(patch_held):
     env = make_env("FlatCase", "ur10_suction_cup")
     env.reset(seed=0)
     t = env.task_def
-    info = t.evaluate(env.model, env.data)
+    info = evaluate_step(env)
     assert not info["is_success"] and not info["lifted"] and info["not_dropped"]
     # lifted but not held: no success
     _lift(env, "case", 0.12)
-    assert t.evaluate(env.model, env.data)["held"] is False
+    assert evaluate_step(env)["held"] is False
     # lifted and held: success only after hold_steps consecutive steps
     patch_held(env, [t.objects["case"].body_id])
     for k in range(t.hold_steps):
-        info = t.evaluate(env.model, env.data)
+        info = evaluate_step(env)
         assert info["is_success"] == (k == t.hold_steps - 1)
     # once on the table (pushed off the stand) the constraint fails for good
     env.reset(seed=0)
@@ -112,11 +82,11 @@ def test_flatcase_rule(patch_held):
     import mujoco
 
     mujoco.mj_forward(env.model, env.data)
-    info = t.evaluate(env.model, env.data)
+    info = evaluate_step(env)
     assert info["not_dropped"] is False and info["constraint_ok"] is False
     _lift(env, "case", 0.5)
     for _ in range(t.hold_steps + 2):
-        info = t.evaluate(env.model, env.data)
+        info = evaluate_step(env)
     assert info["lifted"] and info["held"] and not info["is_success"]
 
 
@@ -127,7 +97,7 @@ def test_flatball_rule_coasters(patch_held):
     patch_held(env, [t.objects["ball"].body_id])
     _lift(env, "ball", 0.13)
     for _ in range(t.hold_steps):
-        info = t.evaluate(env.model, env.data)
+        info = evaluate_step(env)
     assert info["is_success"] and info["coasters_still"]
     env.reset(seed=1)
     patch_held(env, [t.objects["ball"].body_id])
@@ -136,7 +106,7 @@ def test_flatball_rule_coasters(patch_held):
     c.set_pose(env.data, c.pos(env.data) + np.array([0.05, 0, 0]))
     _lift(env, "ball", 0.13)
     for _ in range(t.hold_steps + 1):
-        info = t.evaluate(env.model, env.data)
+        info = evaluate_step(env)
     assert not info["is_success"] and info["coasters_still"] is False
 
 
@@ -147,14 +117,14 @@ def test_flatcan_rule_level(patch_held):
     patch_held(env, [t.objects["can"].body_id])
     can = t.objects["can"]
     _lift(env, "can", 0.13)
-    assert t.evaluate(env.model, env.data)["stays_level"]
+    assert evaluate_step(env)["stays_level"]
     # hanging by one end: the axis near vertical
     can.set_pose(env.data, can.pos(env.data), (1, 0, 0, 0))
     import mujoco
 
     mujoco.mj_forward(env.model, env.data)
     for _ in range(t.hold_steps + 1):
-        info = t.evaluate(env.model, env.data)
+        info = evaluate_step(env)
     assert info["lifted"] and not info["stays_level"] and not info["is_success"]
 
 
@@ -169,8 +139,8 @@ class _BallForSuction(FlatBall):
 
 @pytest.mark.parametrize("gripper", ["ur10_suction_cup", "cobot_pump"])
 def test_suction_cannot_hold_the_ball(gripper):
-    from miga_envs.experts.base import Expert, Strategy, top_pick_phases
-    from miga_envs.experts.primitives import down_mat
+    from miga_envs.experts.base import Expert, Strategy
+    from miga_envs.experts.primitives import down_mat, top_pick_phases
 
     env = make_env(_BallForSuction, gripper)
 
@@ -205,24 +175,7 @@ def test_fingers_cannot_pinch_the_case_from_above(gripper):
     assert not any(ok_top) and all(ok_side)
 
 
-# --- random actions ------------------------------------------------------------------------------------------------------------------
-@pytest.mark.parametrize(
-    ("task", "gripper"), [("FlatCase", "robotiq_2f85"), ("FlatBall", "soft_2f"), ("FlatCan", "cobot_pump")]
-)
-def test_random_actions_no_warning_no_nan(task, gripper):
-    random_actions_check(make_env(task, gripper))
-
-
 # --- experts -------------------------------------------------------------------------------------------------------------------------------
-@pytest.mark.parametrize(("task", "gtype"), CASES)
-def test_expert_succeeds_on_fixed_seeds(task, gtype):
-    i = CASES.index((task, gtype))
-    env = make_env(task, ONE_PER_TYPE[gtype], PLATFORMS[i % len(PLATFORMS)])
-    for seed in (0, 1):
-        ok, info, labels = run_expert(env, seed)
-        assert ok, f"{task} {ONE_PER_TYPE[gtype]} seed {seed}: {info} after {labels}"
-
-
 #: known gaps (docs/tasks.md): the Shadow hand's power synergy cannot pinch a thin plate's edge
 KNOWN_GAPS = {("FlatCase", "shadow_hand"), ("StackedBooks", "shadow_hand"), ("CoveredBox", "shadow_hand")}
 

@@ -10,14 +10,13 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from tasks_testlib import ONE_PER_TYPE, PLATFORMS, instances_of, make_env, random_actions_check, run_expert
+from tasks_testlib import PLATFORMS, instances_of, make_env, run_expert
 
 import miga_envs
-import miga_envs.tasks.semantic as semantic
-from miga_envs.experts.base import Expert, Strategy, top_pick_phases
-from miga_envs.experts.primitives import down_mat
+from miga_envs.contact import GripperContacts
+from miga_envs.experts.base import Expert, Strategy
+from miga_envs.experts.primitives import down_mat, top_pick_phases
 from miga_envs.tasks.semantic import FragileBox, ToolHandle, UprightCup
-from miga_taxonomy import TaxonomyError
 
 SEMANTIC = (UprightCup, ToolHandle, FragileBox)
 CASES = [(cls.name, t) for cls in SEMANTIC for t in cls.gripper_types]
@@ -41,7 +40,7 @@ def touching(monkeypatch):
     def _patch(geom_ids):
         ids = {int(g) for g in geom_ids}
         monkeypatch.setattr(
-            semantic, "gripper_contact", lambda scene, data, gs: bool(ids & {int(g) for g in gs})
+            GripperContacts, "touches_geoms", lambda self, data, gs: bool(ids & {int(g) for g in gs})
         )
 
     return _patch
@@ -75,42 +74,7 @@ def test_instruction_is_the_objective_and_the_gripper_has_its_own_text():
     env.close()
 
 
-@pytest.mark.parametrize(
-    ("task", "gripper", "gtype"),
-    [
-        ("UprightCup", "cobot_pump", "suction"),
-        ("ToolHandle", "soft_2f", "soft"),
-        ("FragileBox", "ur10_suction_cup", "suction"),
-    ],
-)
-def test_unsupported_gripper_is_a_clear_error(task, gripper, gtype):
-    with pytest.raises(TaxonomyError) as err:
-        gym.make(f"miga/{task}-v0", gripper=gripper, obs_type="state")
-    msg = str(err.value)
-    assert task in msg and gripper in msg and gtype in msg
-    for t in miga_envs.get_task_class(task).gripper_types:
-        assert t in msg
-
-
 # --- randomization -------------------------------------------------------------------------------------
-@pytest.mark.parametrize("task", [c.name for c in SEMANTIC])
-def test_same_seed_same_initial_state_whatever_came_before(task):
-    a = make_env(task, "franka_hand")
-    b = make_env(task, "franka_hand")
-    oa, _ = a.reset(seed=5)
-    for s in (1, 2, 3):
-        b.reset(seed=s)
-        for _ in range(3):
-            b.step(b.action_space.sample())
-    ob, _ = b.reset(seed=5)
-    np.testing.assert_array_equal(oa["environment_state"], ob["environment_state"])
-    for field in ("geom_size", "geom_pos", "body_mass", "body_inertia", "body_ipos", "body_iquat"):
-        np.testing.assert_array_equal(getattr(a.model, field), getattr(b.model, field), err_msg=field)
-    assert a.task_description == b.task_description
-    oc, _ = b.reset(seed=6)
-    assert not np.array_equal(oa["environment_state"], oc["environment_state"])
-
-
 def test_randomization_ranges():
     env = make_env("UprightCup", "franka_hand")
     for s in range(8):
@@ -236,9 +200,7 @@ def test_crushed_fragile_box_fails(monkeypatch, touching):
     env.reset(seed=0)
     t = env.task_def
     _place(env, "fragile", t.objects["fragile"].pos(env.data) + np.array([0, 0, 0.12]))
-    monkeypatch.setattr(
-        env.scene, "gripper_touches", lambda data, body_id: body_id == t.objects["fragile"].body_id
-    )
+    monkeypatch.setattr(t, "gripper_touches", lambda data, body_id: body_id == t.objects["fragile"].body_id)
     force = {"value": 5.0}
     monkeypatch.setattr(t, "grip_force", lambda model, data: force["value"])
     info = _hold(env, t.hold_steps)
@@ -259,22 +221,7 @@ def test_full_force_crushes_in_the_physics():
     assert not ok and info["crushed"] and info["max_grip_force"] > 100.0
 
 
-# --- random actions ---------------------------------------------------------------------------------
-@pytest.mark.parametrize(("task", "gtype"), CASES)
-def test_random_actions_no_warning_no_nan(task, gtype):
-    random_actions_check(make_env(task, ONE_PER_TYPE[gtype]), seconds=2.0)
-
-
 # --- experts --------------------------------------------------------------------------------------------
-@pytest.mark.parametrize(("task", "gtype"), CASES)
-def test_expert_succeeds_on_fixed_seeds(task, gtype):
-    env = make_env(task, ONE_PER_TYPE[gtype])
-    for seed in (0, 1):
-        ok, info, labels = run_expert(env, seed=seed)
-        assert ok, f"{task} / {ONE_PER_TYPE[gtype]} seed {seed}: {info} {labels}"
-        assert len(labels) >= 4
-
-
 def test_strategies_differ_by_gripper_type():
     names = {}
     for g in ("franka_hand", "robotiq_3f", "soft_2f"):

@@ -6,7 +6,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from tasks_testlib import ONE_PER_TYPE, PLATFORMS, make_env, random_actions_check, run_expert
+from tasks_testlib import PLATFORMS, evaluate_step, make_env, run_expert
 
 import miga_envs
 from miga_envs.tasks.stacked import CoveredBox, StackedBooks, StackTop
@@ -38,19 +38,6 @@ def test_every_type_supported_and_bad_names_are_clear_errors():
         gym.make("miga/StackedBooks-v0", gripper="tentacle", obs_type="state")
 
 
-@pytest.mark.parametrize("task", [c.name for c in STACKED])
-def test_same_seed_same_initial_state_whatever_came_before(task):
-    a, b = make_env(task, "ur10_suction_cup"), make_env(task, "ur10_suction_cup")
-    oa, _ = a.reset(seed=5)
-    for s in (7, 8):
-        b.reset(seed=s)
-        b.step(b.action_space.sample())
-    ob, _ = b.reset(seed=5)
-    np.testing.assert_array_equal(oa["environment_state"], ob["environment_state"])
-    np.testing.assert_array_equal(a.model.geom_size, b.model.geom_size)
-    np.testing.assert_array_equal(a.model.body_mass, b.model.body_mass)
-
-
 def test_stack_settles_at_rest():
     for cls in STACKED:
         env = make_env(cls.name, "cobot_pump")
@@ -65,27 +52,27 @@ def test_stacktop_rule(patch_held):
     env = make_env("StackTop", "franka_hand")
     env.reset(seed=0)
     t = env.task_def
-    assert not t.evaluate(env.model, env.data)["is_success"]
+    assert not evaluate_step(env)["is_success"]
     patch_held(env, [t.objects["top"].body_id])
     _move(env, "top", (0, 0, 0.13))
     for _ in range(t.hold_steps):
-        info = t.evaluate(env.model, env.data)
+        info = evaluate_step(env)
     assert info["is_success"] and info["rest_stays_put"]
     # lifted and held, but the middle box was knocked: fails, and stays failed
     env.reset(seed=0)
     patch_held(env, [t.objects["top"].body_id])
     _move(env, "top", (0, 0, 0.13))
     _move(env, "middle", (0.03, 0, 0))
-    t.evaluate(env.model, env.data)
+    evaluate_step(env)
     _move(env, "middle", (-0.03, 0, 0))  # put back: the latch keeps the failure
     for _ in range(t.hold_steps + 2):
-        info = t.evaluate(env.model, env.data)
+        info = evaluate_step(env)
     assert info["lifted"] and info["held"] and not info["rest_stays_put"] and not info["is_success"]
     # a toppled (tilted) bottom box fails too
     env.reset(seed=0)
     patch_held(env, [t.objects["top"].body_id])
     _move(env, "bottom", quat=(np.cos(0.15), np.sin(0.15), 0, 0))
-    assert t.evaluate(env.model, env.data)["rest_stays_put"] is False
+    assert evaluate_step(env)["rest_stays_put"] is False
 
 
 def test_stackedbooks_rule(patch_held):
@@ -95,14 +82,14 @@ def test_stackedbooks_rule(patch_held):
     patch_held(env, [t.objects["book"].body_id])
     _move(env, "book", (0, 0, 0.11))
     for _ in range(t.hold_steps):
-        info = t.evaluate(env.model, env.data)
+        info = evaluate_step(env)
     assert info["is_success"]
     env.reset(seed=1)
     patch_held(env, [t.objects["book"].body_id])
     _move(env, "book", (0, 0, 0.11))
     _move(env, "lower1", (0, 0.02, 0))  # dragged along by the push
     for _ in range(t.hold_steps + 1):
-        info = t.evaluate(env.model, env.data)
+        info = evaluate_step(env)
     assert not info["is_success"] and not info["rest_stays_put"]
 
 
@@ -110,43 +97,26 @@ def test_coveredbox_rule(patch_held):
     env = make_env("CoveredBox", "cobot_pump")
     env.reset(seed=2)
     t = env.task_def
-    info = t.evaluate(env.model, env.data)
+    info = evaluate_step(env)
     assert info["uncovered"] is False and not info["is_success"]
     # box and board lifted together (the board still on it): no success
     patch_held(env, [t.objects["box"].body_id])
     _move(env, "box", (0, 0, 0.13))
     _move(env, "board", (0, 0, 0.13))
     for _ in range(t.hold_steps + 1):
-        info = t.evaluate(env.model, env.data)
+        info = evaluate_step(env)
     assert info["lifted"] and info["held"] and not info["uncovered"] and not info["is_success"]
     # board put away: success
     _move(env, "board", (0, 0.3, -0.1))
     for _ in range(t.hold_steps):
-        info = t.evaluate(env.model, env.data)
+        info = evaluate_step(env)
     assert info["uncovered"] and info["is_success"]
     # the box knocked off the stand onto the table: the constraint fails for good
     env.reset(seed=2)
     box = t.objects["box"]
     box.set_pose(env.data, (0.46, 0.3, env.table_top_z + t.box_half[2] - 0.0005))
     mujoco.mj_forward(env.model, env.data)
-    assert t.evaluate(env.model, env.data)["box_stays_on_stand"] is False
-
-
-@pytest.mark.parametrize(
-    ("task", "gripper"),
-    [("StackTop", "robotiq_3f"), ("StackedBooks", "franka_hand"), ("CoveredBox", "inspire_hand")],
-)
-def test_random_actions_no_warning_no_nan(task, gripper):
-    random_actions_check(make_env(task, gripper))
-
-
-@pytest.mark.parametrize(("task", "gtype"), CASES)
-def test_expert_succeeds_on_fixed_seeds(task, gtype):
-    i = CASES.index((task, gtype))
-    env = make_env(task, ONE_PER_TYPE[gtype], PLATFORMS[i % len(PLATFORMS)])
-    for seed in (0, 1):
-        ok, info, labels = run_expert(env, seed)
-        assert ok, f"{task} {ONE_PER_TYPE[gtype]} seed {seed}: {info} after {labels}"
+    assert evaluate_step(env)["box_stays_on_stand"] is False
 
 
 #: known gaps (docs/tasks.md): the Shadow hand's power synergy cannot pinch a thin plate's edge

@@ -85,9 +85,13 @@ strategies live in ``miga_envs.experts.<category>`` (``flat``, ``stacked``, ``co
 ``semantic``) and load on the first :func:`make_expert` call.
 
 Primitives (:mod:`miga_envs.experts.primitives`): rotations (``down_mat(yaw)``,
-``side_mat(approach_xy)``, ``tilt_about``, ``yaw_of_quat``, ``nearest_equivalent_yaw``),
-``gripper_profile(env)`` (tip depth, extents, close time, aperture, symmetry),
-``top_grasp_height`` and ``closing_yaw_for_box``.
+``side_mat(approach_xy)``, ``tilt_about``, ``yaw_of_quat``, ``nearest_equivalent_yaw``,
+``yaw_near``), ``gripper_profile(env)`` (tip depth, extents, close time, aperture, symmetry,
+and the gripper class's grasp parameters: ``ex.profile.need("finger_half_width")``, a
+``GripperError`` naming the gripper when it has none), ``command_for_half_gap``,
+``top_grasp_height``, ``closing_yaw_for_box``, and the phase recipes every category shares:
+``top_pick_phases``, ``side_pick_phases``, ``push_to_edge_side_grasp_phases``,
+``suction_plate_phases``.
 """
 
 from miga_envs.experts.base import (
@@ -137,6 +141,6 @@ __all__ = [
 
 def load_all_strategies() -> None:
     """Import every built-in strategy module (what :func:`make_expert` does on first use)."""
-    from miga_envs.experts.base import _load_builtin_strategies
+    from miga_envs.experts.base import load_builtin_strategies
 
-    _load_builtin_strategies()
+    load_builtin_strategies()

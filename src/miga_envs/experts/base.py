@@ -10,10 +10,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from miga_envs.errors import MigaEnvError
-from miga_envs.experts.primitives import (
+from miga_envs.experts.geometry import (
     GripperProfile,
     delta_action,
     gripper_profile,
@@ -45,7 +46,7 @@ class ExpertError(MigaEnvError, ValueError):
     """Bad expert request (no strategy for a task / gripper type, unknown failure mode, ...)."""
 
 
-def _resolve(value: Target | None, ex: Expert):
+def resolve(value: Target | None, ex: Expert):
     if value is None:
         return None
     if callable(value):
@@ -131,8 +132,8 @@ class MoveTo(Phase):
         self.settle, self.track, self.jitter, self.free, self.role = int(settle), track, jitter, free, role
 
     def _targets(self, ex: Expert) -> None:
-        p = _resolve(self.pos, ex)
-        R = _resolve(self.rot, ex)
+        p = resolve(self.pos, ex)
+        R = resolve(self.rot, ex)
         self.target_pos = p if p is not None else ex.tcp_pos
         self.target_mat = R if R is not None else self._start_mat
         if self.role == "reach" and ex.failure == "missed_grasp":
@@ -352,7 +353,7 @@ class Expert:
         failure: str | None = None,
         requested_strategy: str | None = None,
     ) -> None:
-        self.env = getattr(env, "unwrapped", env)
+        self.env = env.unwrapped
         self.strategy_spec = strategy
         self.strategy = strategy.name
         self.noise = float(noise)
@@ -526,14 +527,16 @@ def make_expert(
       cross-strategy experiment runs a gripper with another type's strategy); default: the
       task's default strategy for the env's gripper type.
     """
-    u = getattr(env, "unwrapped", env)
-    if not hasattr(u, "task_def") or not hasattr(u, "gripper_name"):
+    from miga_envs.env import MigaEnv
+
+    u = env.unwrapped if isinstance(env, gym.Env) else env
+    if not isinstance(u, MigaEnv):
         raise ExpertError(f"make_expert needs a miga_envs environment, got {type(u).__name__}")
     if noise is None or not math.isfinite(float(noise)) or float(noise) < 0:
         raise ExpertError(f"noise must be a finite number >= 0, got {noise!r}")
     if failure is not None and failure not in FAILURE_MODES:
         raise ExpertError(f"unknown failure mode {failure!r}; valid: {', '.join(FAILURE_MODES)} (or None)")
-    _load_builtin_strategies()
+    load_builtin_strategies()
     task = u.task
     gtype = default_taxonomy().type_of(u.gripper_name)
     if strategy is not None:
@@ -570,7 +573,7 @@ def make_expert(
 _BUILTINS_LOADED = False
 
 
-def _load_builtin_strategies() -> None:
+def load_builtin_strategies() -> None:
     """Import the strategy modules shipped with the package (they register on import)."""
     global _BUILTINS_LOADED
     if _BUILTINS_LOADED:
@@ -584,78 +587,3 @@ def _load_builtin_strategies() -> None:
             if err.name != f"miga_envs.experts.{mod}":
                 raise
     _BUILTINS_LOADED = True
-
-
-# --- recipes: phase lists that many strategies share ----------------------------------------------
-def top_pick_phases(
-    ex: Expert,
-    grasp_pos,
-    mat: np.ndarray,
-    lift: float,
-    *,
-    hold_steps: int = 12,
-    approach_height: float = 0.10,
-    descend_speed: float = 0.015,
-    lift_speed: float | None = None,
-    jitter: float = 0.004,
-    labels: dict[str, str] | None = None,
-    close_cmd: float | None = None,
-    stall: int = 3,
-) -> list[Phase]:
-    """approach (above the grasp pose) -> descend -> grasp (close / vacuum on) -> lift -> hold.
-
-    ``grasp_pos`` is the tcp grasp position (array or callable), ``mat`` the tcp orientation,
-    ``lift`` how far to rise (m) above the grasp pose. ``labels`` renames sub-steps.
-    """
-    lab = {"approach": "approach", "descend": "descend", "grasp": "grasp", "lift": "lift", "hold": "hold"}
-    lab.update(labels or {})
-    close = ex.profile.close_cmd if close_cmd is None else close_cmd
-    opened = ex.profile.open_cmd
-
-    def above(e: Expert):
-        return _resolve(grasp_pos, e) + np.array([0.0, 0.0, approach_height])
-
-    def lifted(e: Expert):
-        g = e.memory.get("grasp_tcp", e.tcp_pos)
-        return g + np.array([0.0, 0.0, lift])
-
-    return [
-        MoveTo(
-            lab["approach"],
-            above,
-            mat,
-            grip=opened,
-            free=True,
-            jitter=jitter,
-            tol=0.006,
-            max_steps=120,
-            description="move above the grasp pose, gripper open",
-        ),
-        MoveTo(
-            lab["descend"],
-            grasp_pos,
-            mat,
-            grip=opened,
-            speed=descend_speed,
-            tol=0.003,
-            settle=2,
-            max_steps=80,
-            role="reach",
-            stall=stall,
-            description="lower the gripper onto the grasp pose",
-        ),
-        Call("remember_grasp", lambda e: e.memory.__setitem__("grasp_tcp", e.tcp_pos)),
-        Actuate(lab["grasp"], close, description="close the gripper (suction: vacuum on) and wait"),
-        MoveTo(
-            lab["lift"],
-            lifted,
-            mat,
-            grip=close,
-            speed=lift_speed or ex.profile.lift_speed,
-            tol=0.005,
-            max_steps=80,
-            role="lift",
-            description="lift the object straight up",
-        ),
-        Hold(lab["hold"], hold_steps, grip=close, description="hold the object still above the table"),
-    ]

@@ -6,15 +6,16 @@ import math
 
 import numpy as np
 
-from miga_envs.experts.base import Actuate, Call, Expert, Hold, MoveTo, register_strategy, top_pick_phases
+from miga_envs.experts.base import Expert, register_strategy
 from miga_envs.experts.primitives import (
     closing_yaw_for_box,
     down_mat,
-    most_reachable,
     nearest_equivalent_yaw,
     pinch_mat,
-    side_mat,
+    push_to_edge_side_grasp_phases,
+    suction_plate_phases,
     top_grasp_height,
+    top_pick_phases,
     yaw_of_mat,
     yaw_of_quat,
 )
@@ -56,211 +57,6 @@ def minimal_pinch(ex: Expert):
 
 
 # --- FlatCase -----------------------------------------------------------------------------------
-#: overhang (m) the push leaves for the side grasp
-CASE_OVERHANG = 0.045
-#: push advance per control step (m): slow, so the light plate is never kicked
-PUSH_STEP = 0.004
-#: lift speed (m per control step) for the edge-held plate
-CASE_LIFT_STEP = 0.008
-#: fingertips stop this far (m) outside the support's edge, open or closed (the 2F-85 pads
-#: sweep forward as they close)
-SIDE_CLEARANCE = 0.006
-
-
-def plate_overhang(ex: Expert, obj: str) -> float:
-    """How far a plate's near edge reaches past the support's edge (m), at its centre line.
-
-    The task provides ``half_size``, ``edge_side`` (+1 / -1: which long edge, along y) and
-    ``stand_edge_y()``.
-    """
-    t = ex.task
-    p = ex.obj_pos(obj)
-    yaw = yaw_of_quat(ex.obj_quat(obj))
-    s = t.edge_side
-    reach = abs(float(t.half_size[1]) / max(math.cos(yaw), 0.5))
-    return float(s * (p[1] + s * reach - t.stand_edge_y()))
-
-
-def case_overhang(ex: Expert) -> float:
-    return plate_overhang(ex, "case")
-
-
-def push_to_edge_side_grasp_phases(
-    ex: Expert,
-    obj: str,
-    surface_z: float,
-    lift: float = 0.14,
-    overhang: float = CASE_OVERHANG,
-    push_label: str = "push_to_edge",
-    noun: str = "plate",
-    push: bool = True,
-    hold: bool = True,
-) -> list:
-    """Slide a flat plate lying on a surface over the surface's edge (along y, toward the task's
-    ``edge_side``) with the closed gripper, then pinch the overhang from the side with the
-    closing axis vertical and lift it. The task provides ``half_size``, ``edge_side`` and
-    ``stand_edge_y()`` (the edge the fingers must stay outside of); ``surface_z`` is the height
-    of the surface the plate lies on. ``push=False``: the plate already overhangs (no push);
-    ``hold=False``: end after the lift (the caller continues)."""
-    t = ex.task
-    p = ex.obj_pos(obj)
-    yaw = yaw_of_quat(ex.obj_quat(obj))
-    half = np.asarray(t.half_size, dtype=float)
-    pr = ex.profile
-    s = t.edge_side
-    top = surface_z
-    edge = t.stand_edge_y()
-    ext_y = abs(half[0] * math.sin(yaw)) + abs(half[1] * math.cos(yaw))
-    R_push = down_mat(0.0)
-    # push with the closed gripper (a compact block; a hand in PUSH_OPEN: open), its lowest
-    # point just above the surface
-    push_grip = pr.open_cmd if pr.push_open else pr.close_cmd
-    low = pr.open_low if pr.push_open else pr.closed_tip_depth
-    z_push = top + low + 0.004
-    y_start = p[1] - s * (ext_y + (pr.half_y if pr.push_open else pr.closed_half_y) + 0.012)
-    gx = float(p[0])
-    z_grasp = top + half[2]
-    y_grasp = edge + s * (pr.reach_depth + SIDE_CLEARANCE)
-    cands = [pinch_mat(side_mat((0.0, -s), closing_up=up), pr.opposition_axis) for up in (True, False)]
-    R_side = cands[most_reachable(ex.env, (gx, y_grasp, z_grasp), cands)]
-    y_out = pr.reach_depth + 0.06
-    clear_z = top + 0.13
-
-    def push_target(e: Expert) -> np.ndarray:
-        # P-control on the plate: the pusher advances by what the overhang still lacks
-        need = max(overhang - plate_overhang(e, obj), 0.0)
-        return np.array([gx, e.tcp_pos[1] + s * min(need + 0.002, PUSH_STEP), z_push])
-
-    def gx_now(e: Expert) -> float:
-        return float(e.obj_pos(obj)[0])
-
-    pushing = [
-        MoveTo(
-            "approach",
-            (gx, y_start, top + 0.08),
-            R_push,
-            grip=push_grip,
-            free=True,
-            jitter=0.004,
-            tol=0.006,
-            description=f"move above the far side of the {noun}, closing the gripper into a pusher",
-        ),
-        Actuate(
-            "close_pusher",
-            push_grip,
-            steps=pr.close_steps,
-            description="finish closing the gripper into a compact pusher",
-        ),
-        MoveTo(
-            "lower",
-            (gx, y_start, z_push),
-            R_push,
-            grip=push_grip,
-            speed=0.015,
-            tol=0.003,
-            stall=3,
-            description=f"lower the closed fingers beside the {noun}'s far edge, just above its support",
-        ),
-        MoveTo(
-            push_label,
-            push_target,
-            R_push,
-            grip=push_grip,
-            speed=PUSH_STEP,
-            tol=0.002,
-            track=True,
-            max_steps=90,
-            until=lambda e: plate_overhang(e, obj) >= overhang - 0.002,
-            description=f"slide the {noun} over the edge until it overhangs",
-        ),
-        MoveTo(
-            "back_off",
-            lambda e: e.tcp_pos - [0, s * 0.012, 0],
-            R_push,
-            grip=push_grip,
-            speed=0.004,
-            tol=0.002,
-            max_steps=10,
-            description=f"back the fingers off the {noun}'s edge",
-        ),
-        MoveTo(
-            "retreat",
-            lambda e: (*e.tcp_pos[:2], clear_z),
-            R_push,
-            grip=push_grip,
-            speed=0.02,
-            tol=0.006,
-            description=f"lift the gripper clear of the {noun}",
-        ),
-    ]
-    grasping = [
-        MoveTo(
-            "reorient",
-            lambda e: (gx_now(e), edge + s * y_out, clear_z),
-            R_side,
-            grip=pr.open_cmd,
-            free=True,
-            tol=0.008,
-            rot_tol=0.05,
-            max_steps=50,
-            jitter=0.0 if push else 0.004,
-            description="move out past the edge and turn the closing axis vertical, opening",
-        ),
-        MoveTo(
-            "pregrasp",
-            lambda e: (gx_now(e), edge + s * y_out, z_grasp),
-            R_side,
-            grip=pr.open_cmd,
-            speed=0.02,
-            tol=0.004,
-            max_steps=40,
-            description="lower the open fingers to the height of the overhang",
-        ),
-        MoveTo(
-            "approach_side",
-            lambda e: (gx_now(e), y_grasp, z_grasp),
-            R_side,
-            grip=pr.open_cmd,
-            speed=0.01,
-            tol=0.003,
-            settle=2,
-            role="reach",
-            description="slide the fingers over and under the overhang",
-        ),
-        Call("remember_grasp", lambda e: e.memory.__setitem__("grasp_tcp", e.tcp_pos)),
-        Actuate("grasp", pr.close_cmd, description="pinch the overhang between the fingers"),
-        MoveTo(
-            "lift",
-            lambda e: e.memory["grasp_tcp"] + [0, 0, lift],
-            R_side,
-            grip=pr.close_cmd,
-            speed=min(pr.lift_speed, CASE_LIFT_STEP),
-            tol=0.005,
-            role="lift",
-            description=f"lift the {noun} straight up",
-        ),
-    ]
-    if hold:
-        grasping.append(Hold("hold", 14, grip=pr.close_cmd, description=f"hold the {noun} still"))
-    return [*(pushing if push else []), *grasping]
-
-
-def suction_plate_phases(ex: Expert, obj: str, support_z: float, lift: float = 0.14) -> list:
-    """Seal on the top face of a box-shaped object at its centre and lift it (slowly)."""
-    p = ex.obj_pos(obj)
-    half = np.asarray(ex.task.half_size, dtype=float)
-    z = top_grasp_height(ex.profile, p[2], p[2] + half[2], support_z)
-    return top_pick_phases(
-        ex,
-        np.array([p[0], p[1], z]),
-        down_mat(yaw_of_mat(ex.tcp_mat)),
-        lift=lift,
-        approach_height=0.08,
-        labels={"grasp": "seal"},
-        lift_speed=CASE_LIFT_STEP,
-    )
-
-
 @register_strategy("FlatCase", "suction_top", ("suction",), "seal the cup on the case's top face and lift it")
 def flatcase_suction(ex: Expert):
     return suction_plate_phases(ex, "case", ex.task.stand_top_z)

@@ -1,327 +1,555 @@
-"""Geometry and grasp primitives shared by every scripted expert.
+"""What every category's scripted experts build on: geometry, gripper profiles and phase recipes.
 
-- rotations: :func:`down_mat` (tcp pointing down, closing axis at a yaw), :func:`side_mat`
-  (tcp pointing horizontally, closing axis vertical), :func:`yaw_of_quat`,
-  :func:`nearest_equivalent_yaw` (pick among symmetric yaws the one closest to the current one);
-- :func:`clip_norm` and :func:`rotation_error` for the P-controller of :class:`~.base.MoveTo`;
-- :class:`GripperProfile`: what a strategy needs to know about the gripper in the env, measured
-  from the compiled scene (how far the fingers reach past the tcp, the gripper's extents around
-  the tcp, how long closing takes, the close / open commands, the grasp aperture) and
-  :func:`gripper_profile` to build it;
-- grasp pose helpers: :func:`top_grasp_height` (tcp height for a top-down grasp of an object,
-  kept above the support surface), :func:`closing_yaw_for_box` (closing axis across the box side
-  that fits the aperture).
+- geometry and gripper profiles (defined in :mod:`miga_envs.experts.geometry`, importable from
+  here): rotations (:func:`down_mat`, :func:`side_mat`, :func:`pinch_mat`, ...), the P-control
+  helpers, :class:`GripperProfile` / :func:`gripper_profile` (the gripper measured in the scene
+  plus its class's grasp parameters), :func:`command_for_half_gap`, :func:`top_grasp_height`,
+  :func:`closing_yaw_for_box`, :func:`ik_check` / :func:`most_reachable`;
+- expert-level helpers: :func:`yaw_near` (an equivalent yaw the arm's last joint can reach),
+  :func:`tip_reach`, :func:`horizontal_mat` / :func:`side_orientations` (the two-stage wrist turn
+  of a horizontal approach);
+- phase recipes: :func:`top_pick_phases` (approach, descend, grasp, lift, hold),
+  :func:`side_pick_phases` (turn the tcp horizontal, come in from the side, grasp, optionally
+  extract, lift, hold), :func:`push_to_edge_side_grasp_phases` (slide a plate over its support's
+  edge and pinch the overhang from the side) with :func:`plate_overhang`, and
+  :func:`suction_plate_phases` (seal on a plate's top face and lift it slowly).
 """
 
 from __future__ import annotations
 
-import functools
 import math
-from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
-from miga_envs.control import MAX_DPOS, MAX_DROT, mat_to_axis_angle
-from miga_taxonomy import default_taxonomy
+from miga_envs.experts.base import Actuate, Call, Expert, Hold, MoveTo, Phase, resolve
+from miga_envs.experts.geometry import (
+    APERTURE_COMMANDS,
+    DOWN,
+    GripperProfile,
+    clip_norm,
+    closed_extents,
+    closing_yaw_for_box,
+    command_for_half_gap,
+    delta_action,
+    down_mat,
+    gripper_profile,
+    ik_check,
+    most_reachable,
+    nearest_equivalent_yaw,
+    pinch_mat,
+    quat_to_mat,
+    rot_z,
+    rotation_error,
+    side_mat,
+    tilt_about,
+    top_grasp_height,
+    wrap_angle,
+    yaw_of_mat,
+    yaw_of_quat,
+)
 
-#: tcp orientation of the home posture: gripper x -> world +x, approach z -> world -z
-DOWN = np.diag([1.0, -1.0, -1.0])
+
+# --- expert-level helpers ---------------------------------------------------------------------
+def yaw_near(ex: Expert, yaw: float, period: float | None = None, margin: float = 0.25) -> float:
+    """Among the yaws equivalent to ``yaw`` (``+ k * period``) the one closest to the current tcp
+    yaw that the arm's last joint can reach with ``margin`` (rad) to its limits (the tcp points
+    down, so a tcp yaw change is a turn of the last joint)."""
+    period = ex.profile.yaw_period if period is None else period
+    u = ex.env
+    now = yaw_of_mat(ex.tcp_mat)
+    base = nearest_equivalent_yaw(yaw, now, period)
+    arm = u.arm
+    axis_z = float(u.data.xaxis[arm.joint_ids[-1]][2])
+    if abs(axis_z) < 0.7:
+        return base
+    q = float(u.data.qpos[arm.qpos_adr[-1]])
+    lo, hi = float(arm.joint_range[-1, 0]) + margin, float(arm.joint_range[-1, 1]) - margin
+    best, best_key = base, None
+    for k in range(-4, 5):
+        c = base + k * period
+        qn = q + (c - now) / axis_z
+        violation = max(0.0, lo - qn, qn - hi)
+        key = (violation, abs(c - now))
+        if best_key is None or key < best_key:
+            best, best_key = c, key
+    return best
 
 
-# --- rotations ----------------------------------------------------------------------------------
-def rot_z(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+def tip_reach(ex: Expert) -> float:
+    """How far (m) the fingertips reach past the tcp at any point of their closing stroke: the
+    gripper's :attr:`~miga_envs.grippers.base.GraspParams.tip_reach` or its open tip depth."""
+    return max(ex.profile.tip_reach, ex.profile.tip_depth)
 
 
-def down_mat(yaw: float = 0.0) -> np.ndarray:
-    """tcp approach axis pointing down (world -z), closing axis (tcp x) at ``yaw`` in the table plane."""
-    return rot_z(yaw) @ DOWN
-
-
-def side_mat(approach_xy, closing_up: bool = True) -> np.ndarray:
-    """tcp approach axis horizontal along ``approach_xy`` (need not be unit), closing axis (tcp x)
-    vertical (up when ``closing_up``): fingers above and below a thin plate, for a side grasp."""
+def horizontal_mat(approach_xy, closing_xy) -> np.ndarray:
+    """tcp approach axis horizontal along ``approach_xy``, closing axis horizontal too."""
     a = np.array([approach_xy[0], approach_xy[1], 0.0], dtype=float)
     a /= np.linalg.norm(a)
-    x = np.array([0.0, 0.0, 1.0 if closing_up else -1.0])
+    x = np.array([closing_xy[0], closing_xy[1], 0.0], dtype=float)
+    x -= a * np.dot(x, a)
+    x /= np.linalg.norm(x)
     y = np.cross(a, x)
     return np.stack([x, y, a], axis=1)
 
 
-def pinch_mat(mat: np.ndarray, opposition_axis: str = "x") -> np.ndarray:
-    """``mat`` (whose x axis is the desired pinch direction) turned about its approach axis so
-    that the gripper's opposition axis lies where x was (a no-op for ``"x"``)."""
-    if opposition_axis == "x":
-        return mat
-    x, y, z = mat[:, 0], mat[:, 1], mat[:, 2]
-    return np.stack([-y, x, z], axis=1)  # new y = old x
+def side_orientations(ex: Expert, approach_xy) -> tuple[np.ndarray, np.ndarray]:
+    """tcp orientations for a horizontal approach along ``approach_xy``: the final one (approach
+    horizontal, closing axis horizontal across it) and the intermediate one the wrist passes
+    through (pointing down with the closing axis already there; the tcp then pitches up about
+    it). Of the closing axis' two directions, the one the last joint reaches with less travel."""
+    a = np.asarray(approach_xy, dtype=float)[:2]
+    a = a / np.linalg.norm(a)
+    yaw_c = yaw_near(ex, math.atan2(a[0], -a[1]), math.pi)
+    closing = np.array([math.cos(yaw_c), math.sin(yaw_c)])
+    return horizontal_mat(a, closing), down_mat(yaw_c)
 
 
-def tilt_about(mat: np.ndarray, axis_world, angle: float) -> np.ndarray:
-    """``mat`` turned by ``angle`` (rad) about a world axis."""
-    k = np.asarray(axis_world, dtype=float)
-    k = k / np.linalg.norm(k)
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    R = np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * (K @ K)
-    return R @ mat
+# --- recipes: phase lists that many strategies share ----------------------------------------------
+def top_pick_phases(
+    ex: Expert,
+    grasp_pos,
+    mat: np.ndarray,
+    lift: float,
+    *,
+    hold_steps: int = 12,
+    approach_height: float = 0.10,
+    descend_speed: float = 0.015,
+    lift_speed: float | None = None,
+    jitter: float = 0.004,
+    labels: dict[str, str] | None = None,
+    close_cmd: float | None = None,
+    stall: int = 3,
+) -> list[Phase]:
+    """approach (above the grasp pose) -> descend -> grasp (close / vacuum on) -> lift -> hold.
 
-
-def quat_to_mat(quat) -> np.ndarray:
-    m = np.zeros(9)
-    mujoco.mju_quat2Mat(m, np.asarray(quat, dtype=float))
-    return m.reshape(3, 3)
-
-
-def yaw_of_quat(quat) -> float:
-    """Yaw (rad) of the body x axis projected on the table plane."""
-    R = quat_to_mat(quat)
-    return math.atan2(R[1, 0], R[0, 0])
-
-
-def yaw_of_mat(mat: np.ndarray) -> float:
-    return math.atan2(mat[1, 0], mat[0, 0])
-
-
-def wrap_angle(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def nearest_equivalent_yaw(yaw: float, reference: float, period: float = math.pi) -> float:
-    """Among ``yaw + k * period`` the one closest to ``reference`` (a gripper symmetric under a
-    turn by ``period`` reaches the closest one with the least wrist motion)."""
-    k = round((reference - yaw) / period)
-    return yaw + k * period
-
-
-# --- P-control helpers --------------------------------------------------------------------------
-def clip_norm(v: np.ndarray, limit: float) -> np.ndarray:
-    """``v`` scaled down to norm ``limit`` (keeps its direction: straight-line motion)."""
-    n = float(np.linalg.norm(v))
-    return v if n <= limit or n == 0.0 else v * (limit / n)
-
-
-def rotation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
-    """World-frame axis-angle that turns ``current`` into ``target``."""
-    return mat_to_axis_angle(target @ current.T)
-
-
-def delta_action(
-    pos_err: np.ndarray,
-    rot_err: np.ndarray,
-    grip: float,
-    speed: float = MAX_DPOS,
-    rot_speed: float = MAX_DROT,
-) -> np.ndarray:
-    """A 7-D action within the env's bounds: clipped position / rotation deltas and the grip."""
-    dp = clip_norm(np.asarray(pos_err, dtype=float), min(speed, MAX_DPOS))
-    dr = clip_norm(np.asarray(rot_err, dtype=float), min(rot_speed, MAX_DROT))
-    a = np.concatenate([dp, dr, [float(np.clip(grip, -1.0, 1.0))]])
-    return np.clip(
-        a, -np.r_[[MAX_DPOS] * 3, [MAX_DROT] * 3, 1.0], np.r_[[MAX_DPOS] * 3, [MAX_DROT] * 3, 1.0]
-    ).astype(np.float32)
-
-
-#: per-instance offset (m) of a hand's power grasp from the object's centre: along the closing
-#: axis (tcp x: toward the fingers) and up; a target below the table's virtual floor is clamped
-#: there (the palm as low as the fingertips allow)
-POWER_GRASP_OFFSET = {"inspire_hand": (0.0, -0.01), "shadow_hand": (0.02, 0.02)}
-#: grippers that push with the open hand (a flat palm and straight fingers: the Shadow hand's
-#: fist curls up behind its tcp, above a thin plate's edge)
-PUSH_OPEN = frozenset({"shadow_hand"})
-#: tcp axis along which the thumb opposes the fingers, where it is not the closing axis x (the
-#: Shadow hand's thumb sits on the palm's -y side)
-OPPOSITION_AXIS = {"shadow_hand": "y"}
-#: lift speed per gripper type (m per control step)
-LIFT_SPEED = {"parallel_jaw": 0.02, "three_finger": 0.015, "suction": 0.02, "soft": 0.005, "dexterous": 0.005}
-
-
-# --- gripper profiles ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class GripperProfile:
-    """What a strategy needs to know about the env's gripper (measured in the compiled scene).
-
-    Lengths in metres, in the tcp frame (z = approach axis, x = closing axis).
+    ``grasp_pos`` is the tcp grasp position (array or callable), ``mat`` the tcp orientation,
+    ``lift`` how far to rise (m) above the grasp pose. ``labels`` renames sub-steps.
     """
+    lab = {"approach": "approach", "descend": "descend", "grasp": "grasp", "lift": "lift", "hold": "hold"}
+    lab.update(labels or {})
+    close = ex.profile.close_cmd if close_cmd is None else close_cmd
+    opened = ex.profile.open_cmd
 
-    instance: str
-    gripper_type: str
-    #: suction cup (tcp at the cup face, "close" = vacuum on)
-    is_suction: bool
-    #: gripper commands for open / release and close / vacuum on
-    open_cmd: float
-    close_cmd: float
-    #: control steps to wait after switching the command (closing, sealing, opening)
-    close_steps: int
-    open_steps: int
-    #: how far the gripper geometry reaches past the tcp along the approach axis (fingertips)
-    tip_depth: float
-    #: how far it reaches behind the tcp (towards the flange)
-    back_extent: float
-    #: half extents of the gripper across the approach axis (x: closing axis, y: the other)
-    half_x: float
-    half_y: float
-    #: largest opening of the fingers (suction: cup diameter), from the taxonomy
-    aperture: float
-    #: tcp offset (world up) from the grasp target for a top-down grasp (suction presses in)
-    grasp_z_offset: float
-    #: symmetry of the gripper about its approach axis (rad): pi for two fingers, 2 pi otherwise
-    yaw_period: float
-    #: lift speed (m per control step) the grasp holds through (compliant / weak grippers: slower)
-    lift_speed: float = 0.02
-    #: the same extents with the gripper fully closed in free air (fingers sweep: the 2F-85's
-    #: pads move forward as they close, the 3F's and the soft fingers' tips pull back)
-    closed_tip_depth: float = 0.0
-    closed_half_x: float = 0.0
-    closed_half_y: float = 0.0
-    #: offset of a power grasp from the object's centre (along tcp x, up), see POWER_GRASP_OFFSET
-    power_offset: tuple[float, float] = (0.0, 0.0)
-    #: the tcp axis ("x" or "y") along which the gripper pinches (see OPPOSITION_AXIS)
-    opposition_axis: str = "x"
-    #: push with the open gripper (see PUSH_OPEN)
-    push_open: bool = False
-    #: the lowest point of the open gripper along the approach axis, past the tcp (may be < 0:
-    #: all of the Shadow hand is behind its tcp)
-    open_low: float = 0.0
+    def above(e: Expert):
+        return resolve(grasp_pos, e) + np.array([0.0, 0.0, approach_height])
 
-    @property
-    def reach_depth(self) -> float:
-        """How far past the tcp the gripper reaches, open or closed (the worst case)."""
-        return max(self.tip_depth, self.closed_tip_depth)
+    def lifted(e: Expert):
+        g = e.memory.get("grasp_tcp", e.tcp_pos)
+        return g + np.array([0.0, 0.0, lift])
 
-    @property
-    def fingered(self) -> bool:
-        return not self.is_suction
-
-
-def gripper_profile(env) -> GripperProfile:
-    """The :class:`GripperProfile` of ``env``'s gripper (``env`` is a :class:`MigaEnv`)."""
-    u = getattr(env, "unwrapped", env)
-    g = u.gripper
-    inst = default_taxonomy().instance(u.gripper_name)
-    kp = np.asarray(u.scene.gripper_keypoints, dtype=float)
-    if len(kp) == 0:
-        kp = np.zeros((1, 3))
-    dt = 1.0 / float(u.control_freq)
-    act = float(getattr(g, "actuation_time", 0.5))
-    is_suction = inst.type == "suction"
-    close_steps = max(2, math.ceil(act / dt) + (1 if is_suction else 2))
-    period = math.pi if inst.type in ("parallel_jaw", "soft", "suction") else 2 * math.pi
-    return GripperProfile(
-        instance=inst.name,
-        gripper_type=inst.type,
-        is_suction=is_suction,
-        open_cmd=-1.0,
-        close_cmd=1.0,
-        close_steps=close_steps,
-        open_steps=max(2, math.ceil(0.5 * act / dt) + 1),
-        tip_depth=float(max(kp[:, 2].max(), 0.0)),
-        back_extent=float(max(-kp[:, 2].min(), 0.0)),
-        half_x=float(np.abs(kp[:, 0]).max()),
-        half_y=float(np.abs(kp[:, 1]).max()),
-        aperture=float(inst.max_aperture_m) if getattr(inst, "max_aperture_m", None) else 0.08,
-        grasp_z_offset=float(getattr(g, "grasp_z_offset", 0.0)),
-        yaw_period=period,
-        lift_speed=LIFT_SPEED.get(inst.type, 0.02),
-        power_offset=POWER_GRASP_OFFSET.get(inst.name, (0.0, 0.0)),
-        opposition_axis=OPPOSITION_AXIS.get(inst.name, "x"),
-        push_open=inst.name in PUSH_OPEN,
-        open_low=float(kp[:, 2].max()),
-        **closed_extents(u.gripper_name),
-    )
+    return [
+        MoveTo(
+            lab["approach"],
+            above,
+            mat,
+            grip=opened,
+            free=True,
+            jitter=jitter,
+            tol=0.006,
+            max_steps=120,
+            description="move above the grasp pose, gripper open",
+        ),
+        MoveTo(
+            lab["descend"],
+            grasp_pos,
+            mat,
+            grip=opened,
+            speed=descend_speed,
+            tol=0.003,
+            settle=2,
+            max_steps=80,
+            role="reach",
+            stall=stall,
+            description="lower the gripper onto the grasp pose",
+        ),
+        Call("remember_grasp", lambda e: e.memory.__setitem__("grasp_tcp", e.tcp_pos)),
+        Actuate(lab["grasp"], close, description="close the gripper (suction: vacuum on) and wait"),
+        MoveTo(
+            lab["lift"],
+            lifted,
+            mat,
+            grip=close,
+            speed=lift_speed or ex.profile.lift_speed,
+            tol=0.005,
+            max_steps=80,
+            role="lift",
+            description="lift the object straight up",
+        ),
+        Hold(lab["hold"], hold_steps, grip=close, description="hold the object still above the table"),
+    ]
 
 
-@functools.cache
-def closed_extents(instance: str) -> dict[str, float]:
-    """Extents (tcp frame) of gripper ``instance`` closed in free air: the gripper model alone,
-    no gravity, closed for 1.5 s (cached per instance; a few milliseconds)."""
-    from miga_envs.grippers import make_gripper
+def side_pick_phases(
+    ex: Expert,
+    R: np.ndarray,
+    R_down: np.ndarray,
+    grasp: np.ndarray,
+    standoff: np.ndarray,
+    high: np.ndarray,
+    lift_to: np.ndarray,
+    *,
+    open_cmd: float,
+    insert_cmd: float,
+    close_cmd: float,
+    lift_speed: float,
+    turn_rise: float,
+    turn_max_steps: int,
+    insert_speed: float = 0.01,
+    insert_tol: float = 0.003,
+    insert_settle: int = 2,
+    extract_to: np.ndarray | None = None,
+    lift_max_steps: int = 80,
+    hold_steps: int = 14,
+    labels: dict[str, str] | None = None,
+    descriptions: dict[str, str] | None = None,
+) -> list[Phase]:
+    """A horizontal grasp from the side: turn the wrist (``R_down``: pointing down with the
+    closing axis already horizontal, ``turn_rise`` above ``high``), pitch the tcp horizontal
+    (``R``) at ``high``, lower to ``standoff``, move in to ``grasp`` (gripper at ``insert_cmd``:
+    open, pre-shaped, or a cup's vacuum already on), close (or wait for the seal), optionally
+    extract (draw the object straight out to ``extract_to``), lift to ``lift_to`` and hold.
 
-    g = make_gripper(instance)
-    spec = g.build_spec()
-    spec.option.gravity = [0.0, 0.0, 0.0]
-    m = spec.compile()
-    g.bind(m, "")
-    d = mujoco.MjData(m)
-    d.ctrl[g.actuator_ids] = g.format_action(1.0)
-    for _ in range(int(1.5 / m.opt.timestep)):
-        mujoco.mj_step(m, d)
-    mujoco.mj_kinematics(m, d)
-    Rt, pt = d.site_xmat[g.tcp_site_id].reshape(3, 3), d.site_xpos[g.tcp_site_id]
-    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-    pts = []
-    for gi in range(m.ngeom):
-        if m.geom_contype[gi] == 0 and m.geom_conaffinity[gi] == 0:
-            continue
-        c, h = m.geom_aabb[gi, :3], m.geom_aabb[gi, 3:]
-        w = (corners * h + c) @ d.geom_xmat[gi].reshape(3, 3).T + d.geom_xpos[gi]
-        pts.append((w - pt) @ Rt)
-    k = np.concatenate(pts) if pts else np.zeros((1, 3))
-    return {
-        "closed_tip_depth": float(max(k[:, 2].max(), 0.0)),
-        "closed_half_x": float(np.abs(k[:, 0]).max()),
-        "closed_half_y": float(np.abs(k[:, 1]).max()),
+    :func:`side_orientations` gives ``R`` and ``R_down``. ``labels`` renames the sub-steps
+    (``orient``, ``approach_side``, ``insert``, ``grasp``, ``extract``, ``lift``, ``hold``) and
+    ``descriptions`` replaces their descriptions (the same keys; ``turn`` for the first
+    ``orient``).
+    """
+    lab = {
+        "orient": "orient",
+        "approach_side": "approach_side",
+        "insert": "insert",
+        "grasp": "grasp",
+        "extract": "draw_out",
+        "lift": "lift",
+        "hold": "hold",
     }
+    lab.update(labels or {})
+    desc = {
+        "turn": "turn the closing axis horizontal, across the approach",
+        "orient": "turn the tcp horizontal beside the object",
+        "approach_side": "lower to the grasp height beside the object",
+        "insert": "move in so the fingers straddle the object",
+        "grasp": "close across the object",
+        "extract": "draw the object straight out",
+        "lift": "lift the object clear of the table",
+        "hold": "hold the object still",
+    }
+    desc.update(descriptions or {})
+    phases: list[Phase] = [
+        MoveTo(
+            lab["orient"],
+            high + np.array([0, 0, turn_rise]),
+            R_down,
+            grip=open_cmd,
+            free=True,
+            tol=0.01,
+            rot_tol=0.06,
+            max_steps=60,
+            description=desc["turn"],
+        ),
+        MoveTo(
+            lab["orient"],
+            high,
+            R,
+            grip=open_cmd,
+            free=True,
+            jitter=0.002,
+            tol=0.008,
+            rot_tol=0.05,
+            max_steps=turn_max_steps,
+            description=desc["orient"],
+        ),
+        MoveTo(
+            lab["approach_side"],
+            standoff,
+            R,
+            grip=open_cmd,
+            speed=0.02,
+            tol=0.004,
+            max_steps=60,
+            description=desc["approach_side"],
+        ),
+        MoveTo(
+            lab["insert"],
+            grasp,
+            R,
+            grip=insert_cmd,
+            speed=insert_speed,
+            tol=insert_tol,
+            settle=insert_settle,
+            max_steps=80,
+            role="reach",
+            description=desc["insert"],
+        ),
+        Actuate(lab["grasp"], close_cmd, description=desc["grasp"]),
+    ]
+    if extract_to is not None:
+        phases.append(
+            MoveTo(
+                lab["extract"],
+                extract_to,
+                R,
+                grip=close_cmd,
+                speed=0.01,
+                tol=0.005,
+                max_steps=80,
+                description=desc["extract"],
+            )
+        )
+    phases += [
+        MoveTo(
+            lab["lift"],
+            lift_to,
+            R,
+            grip=close_cmd,
+            speed=lift_speed,
+            tol=0.005,
+            max_steps=lift_max_steps,
+            role="lift",
+            description=desc["lift"],
+        ),
+        Hold(lab["hold"], hold_steps, grip=close_cmd, description=desc["hold"]),
+    ]
+    return phases
 
 
-# --- grasp pose helpers -------------------------------------------------------------------------
-def top_grasp_height(
-    profile: GripperProfile,
-    center_z: float,
-    top_z: float,
-    support_z: float,
-    depth: float | None = None,
-    clearance: float = 0.004,
-) -> float:
-    """tcp height for a top-down grasp.
+# --- push to the edge, then a side grasp (thin plates) --------------------------------------------
+#: overhang (m) the push leaves for the side grasp
+CASE_OVERHANG = 0.045
+#: push advance per control step (m): slow, so the light plate is never kicked
+PUSH_STEP = 0.004
+#: lift speed (m per control step) for the edge-held plate
+CASE_LIFT_STEP = 0.008
+#: fingertips stop this far (m) outside the support's edge, open or closed (the 2F-85 pads
+#: sweep forward as they close)
+SIDE_CLEARANCE = 0.006
 
-    Suction: the top face plus the gripper's press-in offset. Fingers: ``depth`` below the top face
-    (default: the object's centre height), but never so low that the fingertips touch the support
-    surface at ``support_z`` (they stay ``clearance`` above it).
+
+def plate_overhang(ex: Expert, obj: str) -> float:
+    """How far a plate's near edge reaches past the support's edge (m), at its centre line.
+
+    The task provides ``half_size``, ``edge_side`` (+1 / -1: which long edge, along y) and
+    ``stand_edge_y()``.
     """
-    if profile.is_suction:
-        return top_z + profile.grasp_z_offset
-    z = center_z if depth is None else top_z - depth
-    return max(z, support_z + profile.tip_depth + clearance)
+    t = ex.task
+    p = ex.obj_pos(obj)
+    yaw = yaw_of_quat(ex.obj_quat(obj))
+    s = t.edge_side
+    reach = abs(float(t.half_size[1]) / max(math.cos(yaw), 0.5))
+    return float(s * (p[1] + s * reach - t.stand_edge_y()))
 
 
-def closing_yaw_for_box(
-    box_yaw: float, half_size, reference_yaw: float, period: float = math.pi
-) -> tuple[float, float]:
-    """Yaw of the closing axis for a top-down grasp of a box (body yaw ``box_yaw``, half sizes
-    x, y): across the box's narrower horizontal side, the symmetric choice closest to
-    ``reference_yaw``; returned with that side's full width."""
-    hx, hy = float(half_size[0]), float(half_size[1])
-    yaw, width = (box_yaw, 2 * hx) if hx <= hy else (box_yaw + math.pi / 2, 2 * hy)
-    return nearest_equivalent_yaw(yaw, reference_yaw, period), width
+def push_to_edge_side_grasp_phases(
+    ex: Expert,
+    obj: str,
+    surface_z: float,
+    lift: float = 0.14,
+    overhang: float = CASE_OVERHANG,
+    push_label: str = "push_to_edge",
+    noun: str = "plate",
+    push: bool = True,
+    hold: bool = True,
+) -> list:
+    """Slide a flat plate lying on a surface over the surface's edge (along y, toward the task's
+    ``edge_side``) with the closed gripper, then pinch the overhang from the side with the
+    closing axis vertical and lift it. The task provides ``half_size``, ``edge_side`` and
+    ``stand_edge_y()`` (the edge the fingers must stay outside of); ``surface_z`` is the height
+    of the surface the plate lies on. ``push=False``: the plate already overhangs (no push);
+    ``hold=False``: end after the lift (the caller continues)."""
+    t = ex.task
+    p = ex.obj_pos(obj)
+    yaw = yaw_of_quat(ex.obj_quat(obj))
+    half = np.asarray(t.half_size, dtype=float)
+    pr = ex.profile
+    s = t.edge_side
+    top = surface_z
+    edge = t.stand_edge_y()
+    ext_y = abs(half[0] * math.sin(yaw)) + abs(half[1] * math.cos(yaw))
+    R_push = down_mat(0.0)
+    # push with the closed gripper (a compact block; a hand in PUSH_OPEN: open), its lowest
+    # point just above the surface
+    push_grip = pr.open_cmd if pr.push_open else pr.close_cmd
+    low = pr.open_low if pr.push_open else pr.closed_tip_depth
+    z_push = top + low + 0.004
+    y_start = p[1] - s * (ext_y + (pr.half_y if pr.push_open else pr.closed_half_y) + 0.012)
+    gx = float(p[0])
+    z_grasp = top + half[2]
+    y_grasp = edge + s * (pr.reach_depth + SIDE_CLEARANCE)
+    cands = [pinch_mat(side_mat((0.0, -s), closing_up=up), pr.opposition_axis) for up in (True, False)]
+    R_side = cands[most_reachable(ex.env, (gx, y_grasp, z_grasp), cands)]
+    y_out = pr.reach_depth + 0.06
+    clear_z = top + 0.13
+
+    def push_target(e: Expert) -> np.ndarray:
+        # P-control on the plate: the pusher advances by what the overhang still lacks
+        need = max(overhang - plate_overhang(e, obj), 0.0)
+        return np.array([gx, e.tcp_pos[1] + s * min(need + 0.002, PUSH_STEP), z_push])
+
+    def gx_now(e: Expert) -> float:
+        return float(e.obj_pos(obj)[0])
+
+    pushing = [
+        MoveTo(
+            "approach",
+            (gx, y_start, top + 0.08),
+            R_push,
+            grip=push_grip,
+            free=True,
+            jitter=0.004,
+            tol=0.006,
+            description=f"move above the far side of the {noun}, closing the gripper into a pusher",
+        ),
+        Actuate(
+            "close_pusher",
+            push_grip,
+            steps=pr.close_steps,
+            description="finish closing the gripper into a compact pusher",
+        ),
+        MoveTo(
+            "lower",
+            (gx, y_start, z_push),
+            R_push,
+            grip=push_grip,
+            speed=0.015,
+            tol=0.003,
+            stall=3,
+            description=f"lower the closed fingers beside the {noun}'s far edge, just above its support",
+        ),
+        MoveTo(
+            push_label,
+            push_target,
+            R_push,
+            grip=push_grip,
+            speed=PUSH_STEP,
+            tol=0.002,
+            track=True,
+            max_steps=90,
+            until=lambda e: plate_overhang(e, obj) >= overhang - 0.002,
+            description=f"slide the {noun} over the edge until it overhangs",
+        ),
+        MoveTo(
+            "back_off",
+            lambda e: e.tcp_pos - [0, s * 0.012, 0],
+            R_push,
+            grip=push_grip,
+            speed=0.004,
+            tol=0.002,
+            max_steps=10,
+            description=f"back the fingers off the {noun}'s edge",
+        ),
+        MoveTo(
+            "retreat",
+            lambda e: (*e.tcp_pos[:2], clear_z),
+            R_push,
+            grip=push_grip,
+            speed=0.02,
+            tol=0.006,
+            description=f"lift the gripper clear of the {noun}",
+        ),
+    ]
+    grasping = [
+        MoveTo(
+            "reorient",
+            lambda e: (gx_now(e), edge + s * y_out, clear_z),
+            R_side,
+            grip=pr.open_cmd,
+            free=True,
+            tol=0.008,
+            rot_tol=0.05,
+            max_steps=50,
+            jitter=0.0 if push else 0.004,
+            description="move out past the edge and turn the closing axis vertical, opening",
+        ),
+        MoveTo(
+            "pregrasp",
+            lambda e: (gx_now(e), edge + s * y_out, z_grasp),
+            R_side,
+            grip=pr.open_cmd,
+            speed=0.02,
+            tol=0.004,
+            max_steps=40,
+            description="lower the open fingers to the height of the overhang",
+        ),
+        MoveTo(
+            "approach_side",
+            lambda e: (gx_now(e), y_grasp, z_grasp),
+            R_side,
+            grip=pr.open_cmd,
+            speed=0.01,
+            tol=0.003,
+            settle=2,
+            role="reach",
+            description="slide the fingers over and under the overhang",
+        ),
+        Call("remember_grasp", lambda e: e.memory.__setitem__("grasp_tcp", e.tcp_pos)),
+        Actuate("grasp", pr.close_cmd, description="pinch the overhang between the fingers"),
+        MoveTo(
+            "lift",
+            lambda e: e.memory["grasp_tcp"] + [0, 0, lift],
+            R_side,
+            grip=pr.close_cmd,
+            speed=min(pr.lift_speed, CASE_LIFT_STEP),
+            tol=0.005,
+            role="lift",
+            description=f"lift the {noun} straight up",
+        ),
+    ]
+    if hold:
+        grasping.append(Hold("hold", 14, grip=pr.close_cmd, description=f"hold the {noun} still"))
+    return [*(pushing if push else []), *grasping]
 
 
-# --- reachability -------------------------------------------------------------------------------
-def ik_check(env, pos, mat, q_start=None, iterations: int = 60) -> tuple[float, float, float]:
-    """Solve the arm's IK for a static tcp pose (scratch data: the simulation is untouched).
-
-    Returns (position error m, rotation error rad, smallest distance of a joint to its limit,
-    rad). A pose beyond the joint limits shows up as a rotation / position error.
-    """
-    u = getattr(env, "unwrapped", env)
-    ctrl = u.controller
-    q0 = u.data.qpos[u.arm.qpos_adr].copy() if q_start is None else np.asarray(q_start, dtype=float)
-    q, perr = ctrl.solve_home(
-        u.data, np.asarray(pos, dtype=float), np.asarray(mat, dtype=float), q0, iterations=iterations
+def suction_plate_phases(ex: Expert, obj: str, support_z: float, lift: float = 0.14) -> list:
+    """Seal on the top face of a box-shaped object at its centre and lift it (slowly)."""
+    p = ex.obj_pos(obj)
+    half = np.asarray(ex.task.half_size, dtype=float)
+    z = top_grasp_height(ex.profile, p[2], p[2] + half[2], support_z)
+    return top_pick_phases(
+        ex,
+        np.array([p[0], p[1], z]),
+        down_mat(yaw_of_mat(ex.tcp_mat)),
+        lift=lift,
+        approach_height=0.08,
+        labels={"grasp": "seal"},
+        lift_speed=CASE_LIFT_STEP,
     )
-    sd = ctrl.scratch
-    R = sd.site_xmat[ctrl.site_id].reshape(3, 3)
-    rerr = float(np.linalg.norm(rotation_error(np.asarray(mat, dtype=float), R)))
-    margin = float(np.min(np.minimum(q - ctrl.lo, ctrl.hi - q)))
-    return float(perr), rerr, margin
 
 
-def most_reachable(env, pos, mats, q_start=None) -> int:
-    """Index of the orientation in ``mats`` the arm reaches best at ``pos`` (smallest IK error,
-    then the largest joint-limit margin)."""
-    scores = []
-    for m in mats:
-        perr, rerr, margin = ik_check(env, pos, m, q_start)
-        scores.append((round(perr + 0.1 * rerr, 3), -margin))
-    return int(min(range(len(mats)), key=lambda i: scores[i]))
+__all__ = [
+    "APERTURE_COMMANDS",
+    "CASE_LIFT_STEP",
+    "CASE_OVERHANG",
+    "DOWN",
+    "PUSH_STEP",
+    "SIDE_CLEARANCE",
+    "GripperProfile",
+    "clip_norm",
+    "closed_extents",
+    "closing_yaw_for_box",
+    "command_for_half_gap",
+    "delta_action",
+    "down_mat",
+    "gripper_profile",
+    "horizontal_mat",
+    "ik_check",
+    "most_reachable",
+    "nearest_equivalent_yaw",
+    "pinch_mat",
+    "plate_overhang",
+    "push_to_edge_side_grasp_phases",
+    "quat_to_mat",
+    "rot_z",
+    "rotation_error",
+    "side_mat",
+    "side_orientations",
+    "side_pick_phases",
+    "suction_plate_phases",
+    "tilt_about",
+    "tip_reach",
+    "top_grasp_height",
+    "top_pick_phases",
+    "wrap_angle",
+    "yaw_near",
+    "yaw_of_mat",
+    "yaw_of_quat",
+]

@@ -23,14 +23,17 @@ import math
 
 import numpy as np
 
-from miga_envs.experts.base import Actuate, Expert, Hold, MoveTo, Phase, register_strategy, top_pick_phases
-from miga_envs.experts.constrained import _yaw_near, command_for_half_gap, side_orientations, tip_reach
-from miga_envs.experts.primitives import down_mat, yaw_of_mat
-
-#: pad extent (m) above the tcp (towards the flange) while the fingers close, per instance
-PAD_UP = {"franka_hand": 0.011, "robotiq_2f85": 0.020, "robotiq_3f": 0.020, "soft_2f": 0.012}
-#: three-finger gripper: half distance (m) of fingers B and C along the handle, plus their width
-FINGER_HALF_WIDTH = {"franka_hand": 0.0105, "robotiq_2f85": 0.011, "robotiq_3f": 0.036, "soft_2f": 0.011}
+from miga_envs.experts.base import Actuate, Expert, Hold, MoveTo, Phase, register_strategy
+from miga_envs.experts.primitives import (
+    command_for_half_gap,
+    down_mat,
+    side_orientations,
+    side_pick_phases,
+    tip_reach,
+    top_pick_phases,
+    yaw_near,
+    yaw_of_mat,
+)
 
 
 def _z(ex: Expert, height: float) -> float:
@@ -45,13 +48,13 @@ def _cup_plan(ex: Expert):
     com = ex.env.data.xipos[t.objects["cup"].body_id].copy()
     rim_bottom = 2 * t.body_half_height  # above the table
     com_h = com[2] - ex.table_top_z
-    pad_up = PAD_UP.get(prof.instance, 0.015)
+    pad_up = prof.pad_up
     z_hi = rim_bottom - pad_up - 0.008  # pads (and the finger bodies above them) stay below the rim
     z = min(com_h + 0.005, z_hi)
     z = max(z, prof.tip_depth + 0.004)
     if prof.gripper_type == "soft":
         z = min(max(com_h - 0.005, prof.tip_depth + 0.002), z_hi)
-    yaw = _yaw_near(ex, yaw_of_mat(ex.tcp_mat), math.pi)
+    yaw = yaw_near(ex, yaw_of_mat(ex.tcp_mat), math.pi)
     R = down_mat(yaw)
     grasp = np.array([p[0], p[1], _z(ex, z)])
     above = np.array([p[0], p[1], _z(ex, t.height + prof.tip_depth + 0.04)])
@@ -121,66 +124,31 @@ def cup_side_pinch(ex: Expert):
     grasp = np.array([p[0], p[1], _z(ex, z)])
     standoff = grasp - np.r_[approach * (t.radius + 0.06), 0.0]
     high = standoff + np.array([0, 0, 0.10])
-    return [
-        MoveTo(
-            "orient",
-            high + np.array([0, 0, 0.03]),
-            R_down,
-            grip=prof.open_cmd,
-            free=True,
-            tol=0.01,
-            rot_tol=0.06,
-            max_steps=60,
-            description="turn the closing axis horizontal, across the approach",
-        ),
-        MoveTo(
-            "orient",
-            high,
-            R,
-            grip=prof.open_cmd,
-            free=True,
-            jitter=0.002,
-            tol=0.008,
-            rot_tol=0.05,
-            max_steps=120,
-            description="pitch the tcp horizontal beside the cup",
-        ),
-        MoveTo(
-            "approach_side",
-            standoff,
-            R,
-            grip=prof.open_cmd,
-            speed=0.02,
-            tol=0.004,
-            max_steps=60,
-            description="lower to the cup's centre-of-mass height beside it",
-        ),
-        MoveTo(
-            "insert",
-            grasp,
-            R,
-            grip=prof.open_cmd,
-            speed=0.01,
-            tol=0.003,
-            settle=2,
-            max_steps=80,
-            role="reach",
-            description="move in so the fingers straddle the body",
-        ),
-        Actuate("grasp_body", prof.close_cmd, description="close across the body, below the rim"),
-        MoveTo(
-            "lift_upright",
-            grasp + np.array([0, 0, 0.15]),
-            R,
-            grip=prof.close_cmd,
-            speed=0.010,
-            tol=0.005,
-            max_steps=120,
-            role="lift",
-            description="lift slowly, keeping the cup upright",
-        ),
-        Hold("hold", 14, grip=prof.close_cmd, description="hold the cup still and upright"),
-    ]
+    return side_pick_phases(
+        ex,
+        R,
+        R_down,
+        grasp,
+        standoff,
+        high,
+        grasp + np.array([0, 0, 0.15]),
+        open_cmd=prof.open_cmd,
+        insert_cmd=prof.open_cmd,
+        close_cmd=prof.close_cmd,
+        lift_speed=0.010,
+        turn_rise=0.03,
+        turn_max_steps=120,
+        lift_max_steps=120,
+        labels={"grasp": "grasp_body", "lift": "lift_upright"},
+        descriptions={
+            "orient": "pitch the tcp horizontal beside the cup",
+            "approach_side": "lower to the cup's centre-of-mass height beside it",
+            "insert": "move in so the fingers straddle the body",
+            "grasp": "close across the body, below the rim",
+            "lift": "lift slowly, keeping the cup upright",
+            "hold": "hold the cup still and upright",
+        },
+    )
 
 
 @register_strategy(
@@ -222,10 +190,10 @@ def tool_pinch(ex: Expert):
     prof = ex.profile
     t, p, u, v = _handle_frame(ex)
     hl = t.handle_half[0]
-    s = hl - FINGER_HALF_WIDTH.get(prof.instance, 0.02) - 0.012  # from the handle centre towards the head
+    s = hl - prof.finger_half_width - 0.012  # from the handle centre towards the head
     xy = p[:2] + s * u
     z = max(p[2] - ex.table_top_z, tip_reach(ex) + 0.004)
-    yaw = _yaw_near(ex, math.atan2(v[1], v[0]), math.pi)
+    yaw = yaw_near(ex, math.atan2(v[1], v[0]), math.pi)
     R = down_mat(yaw)
     grasp = np.array([xy[0], xy[1], _z(ex, z)])
     above = grasp + np.array([0, 0, 0.10])
@@ -283,7 +251,7 @@ def tool_suction(ex: Expert):
     s = hl - cup_r - 0.014  # the hanging head tilts the tool towards the cup: keep a margin
     xy = p[:2] + s * u
     z = p[2] - ex.table_top_z + t.handle_half[2] + prof.grasp_z_offset
-    yaw = _yaw_near(ex, math.atan2(v[1], v[0]), math.pi / 2)
+    yaw = yaw_near(ex, math.atan2(v[1], v[0]), math.pi / 2)
     R = down_mat(yaw)
     grasp = np.array([xy[0], xy[1], _z(ex, z)])
     above = grasp + np.array([0, 0, 0.10])
@@ -328,9 +296,6 @@ def tool_suction(ex: Expert):
 
 
 # --- FragileBox -------------------------------------------------------------------------------
-#: total grip force (N) per unit of gripper command past first contact, measured on the models
-#: (the regulator's gain; an unknown gripper gets a cautious guess)
-GRIP_STIFFNESS = {"franka_hand": 260.0, "robotiq_2f85": 2500.0, "robotiq_3f": 550.0}
 #: grip force (N) that means both sides touch (one finger pushing the box across the table gives ~1 N)
 CONTACT_FORCE = 2.0
 
@@ -360,7 +325,7 @@ class ForceLimitedClose(Phase):
     def begin(self, ex: Expert) -> None:
         super().begin(ex)
         self.cmd = self.start_cmd
-        self.k = GRIP_STIFFNESS.get(ex.profile.instance, 1000.0)
+        self.k = ex.profile.grip_stiffness  # the regulator's gain
         self.mode, self.wait, self.done_corrections = "ramp", 0, 0
         ex.memory["gentle_cmd"] = self.cmd
 
@@ -416,7 +381,7 @@ def _fragile_plan(ex: Expert):
     yaw_b = math.atan2(ex.obj_mat("fragile")[1, 0], ex.obj_mat("fragile")[0, 0])
     # closing axis across the narrower horizontal side
     yaw, across = (yaw_b, half[0]) if half[0] <= half[1] else (yaw_b + math.pi / 2, half[1])
-    yaw = _yaw_near(ex, yaw, math.pi)
+    yaw = yaw_near(ex, yaw, math.pi)
     z = max(p[2] - ex.table_top_z, tip_reach(ex) + 0.004)
     if prof.gripper_type == "soft":
         z = max(p[2] - ex.table_top_z, prof.tip_depth + 0.002)
@@ -477,10 +442,6 @@ def fragile_soft(ex: Expert):
     ]
 
 
-#: grip force (N) the force-limited close aims for: well under the smallest crush force (35 N)
-GENTLE_FORCE = 8.0
-#: per instance where the light grip needs more margin (the 2F-85's stiff linkage chatters at 8 N)
-GENTLE_FORCE_OF = {"robotiq_2f85": 15.0}
 #: lift speed (m per control step) the light grip holds through
 GENTLE_LIFT_SPEED = 0.006
 
@@ -494,7 +455,7 @@ GENTLE_LIFT_SPEED = 0.006
 def fragile_gentle(ex: Expert):
     prof = ex.profile
     R, grasp, above, across = _fragile_plan(ex)
-    pre = command_for_half_gap(prof.instance, across + 0.004)
+    pre = command_for_half_gap(prof, across + 0.004)
 
     def held_cmd(e: Expert) -> float:
         return float(e.memory.get("gentle_cmd", prof.close_cmd))
@@ -536,8 +497,8 @@ def fragile_gentle(ex: Expert):
         ForceLimitedClose(
             "gentle_close",
             pre,
-            GENTLE_FORCE_OF.get(prof.instance, GENTLE_FORCE),
-            contact_cmd=command_for_half_gap(prof.instance, across),
+            prof.gentle_force,  # well under the smallest crush force (35 N)
+            contact_cmd=command_for_half_gap(prof, across),
             description="close until a light grip force is reached",
         ),
         _LiftGentle(
@@ -557,7 +518,7 @@ def fragile_gentle(ex: Expert):
 
 # --- naive baselines (default=False): the obvious grasp, which breaks the task's rule ---------------------
 def _naive_top(ex: Expert, name: str, pos, yaw: float, lift: float = 0.15):
-    return top_pick_phases(ex, pos, down_mat(_yaw_near(ex, yaw, math.pi)), lift)
+    return top_pick_phases(ex, pos, down_mat(yaw_near(ex, yaw, math.pi)), lift)
 
 
 @register_strategy(

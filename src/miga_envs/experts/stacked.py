@@ -6,14 +6,16 @@ import math
 
 import numpy as np
 
-from miga_envs.experts.base import Actuate, Expert, Later, MoveTo, register_strategy, top_pick_phases
-from miga_envs.experts.flat import push_to_edge_side_grasp_phases, suction_plate_phases
+from miga_envs.experts.base import Actuate, Expert, Later, MoveTo, register_strategy
 from miga_envs.experts.primitives import (
     closing_yaw_for_box,
     down_mat,
     most_reachable,
     pinch_mat,
+    push_to_edge_side_grasp_phases,
+    suction_plate_phases,
     top_grasp_height,
+    top_pick_phases,
     yaw_of_mat,
     yaw_of_quat,
 )

@@ -10,10 +10,14 @@ from __future__ import annotations
 from miga_envs.grippers.base import (
     ALLOWED_COLLISION_BITS,
     ASSET_DIR,
+    FRANKA_HAND_PUSH,
     GRIPPER_CONAFFINITY,
     GRIPPER_CONTYPE,
+    PROVISIONAL_GRASP,
+    GraspParams,
     Gripper,
     GripperError,
+    PushConfig,
     check_collision_bits,
 )
 from miga_envs.grippers.dexterous import InspireHand
@@ -70,11 +74,16 @@ def make_gripper(name: str) -> Gripper:
 __all__ = [
     "ALLOWED_COLLISION_BITS",
     "ASSET_DIR",
+    "FRANKA_HAND_PUSH",
     "GRIPPERS",
     "GRIPPER_CONAFFINITY",
     "GRIPPER_CONTYPE",
+    "PROVISIONAL_GRASP",
+    "FrankaHand",
+    "GraspParams",
     "Gripper",
     "GripperError",
+    "PushConfig",
     "SuctionCup",
     "check_collision_bits",
     "make_gripper",

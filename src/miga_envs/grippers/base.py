@@ -21,8 +21,11 @@ Conventions shared by every gripper (docs/grippers.md has the per-gripper detail
 from __future__ import annotations
 
 import abc
+import dataclasses
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import mujoco
 import numpy as np
@@ -58,6 +61,86 @@ class GripperError(ValueError):
     """A gripper model that does not fit the contract (bad spec, failed bind)."""
 
 
+@dataclass(frozen=True)
+class PushConfig:
+    """How the closed gripper pushes an object along a narrow channel (a slot between walls)."""
+
+    #: yaw (rad) of the closing axis relative to the channel axis
+    yaw: float
+    #: gripper command while pushing
+    grip: float
+    #: m from the tcp to the pushing face, along the channel
+    lead: float
+    #: m the lowest point lies past the tcp
+    tip: float
+    #: how far below the walls' top the tips may go before a wide part meets them (None: no limit)
+    dip: float | None
+    #: m from the tcp back to the wide housing / palm / manifold
+    body_gap: float
+
+
+@dataclass(frozen=True)
+class GraspParams:
+    """Gripper geometry and grasp parameters the scripted experts read (through
+    :class:`miga_envs.experts.primitives.GripperProfile`). Lengths in metres in the tcp frame
+    (z: approach axis, x: closing axis).
+
+    ``None`` means "not known for this gripper": an expert that needs it raises
+    :class:`GripperError` naming the gripper and the value (there is no fallback).
+    """
+
+    #: lift speed (m per control step) a grasp of this gripper holds through
+    lift_speed: float | None = None
+    #: free-air half gap between the opposing contact surfaces for gripper commands
+    #: -1.0, -0.8, ..., 1.0 (11 values, decreasing); ``()``: no measured table, a pre-shape
+    #: command is then the fully open one (-1)
+    aperture_half_gaps: tuple[float, ...] | None = None
+    #: how far the fingertips reach past the tcp at any point of their closing stroke, beyond
+    #: the open tip depth (a parallelogram or curling finger dips lower while it closes)
+    tip_reach: float | None = None
+    #: tcp to the lowest wide part (housing / manifold) that must stay above a bin's walls
+    body_gap: float | None = None
+    #: pad extent above the tcp (towards the flange) while the fingers close
+    pad_up: float | None = None
+    #: half width of a finger along a handle (three fingers: half distance of B and C plus width)
+    finger_half_width: float | None = None
+    #: total grip force (N) per unit of gripper command past first contact
+    grip_stiffness: float | None = None
+    #: grip force (N) a force-limited ("gentle") close aims for
+    gentle_force: float | None = None
+    #: how the closed gripper pushes along a channel
+    push: PushConfig | None = None
+    #: offset of a hand's power grasp from the object's centre: (along tcp x, up)
+    power_offset: tuple[float, float] | None = None
+    #: tcp axis ("x" or "y") along which the gripper pinches (the thumb opposes the fingers)
+    opposition_axis: str = "x"
+    #: push with the open gripper (a flat palm and straight fingers) rather than the closed one
+    push_open: bool = False
+
+    def replace(self, **changes) -> GraspParams:
+        """A copy with ``changes`` (for a gripper that shares most values with another)."""
+        return dataclasses.replace(self, **changes)
+
+
+#: how the Franka Hand pushes along a channel (fingers closed, pushing face 16 mm ahead of the tcp)
+FRANKA_HAND_PUSH = PushConfig(yaw=0.0, grip=1.0, lead=0.016, tip=0.011, dip=None, body_gap=0.040)
+
+#: finger-grasp values not measured on a gripper's own model: the Franka Hand's pusher and
+#: generic finger sizes, what the experts have planned with for such grippers so far (a gripper
+#: uses them only by naming them; measure its own and replace them)
+PROVISIONAL_GRASP = GraspParams(
+    aperture_half_gaps=(),
+    tip_reach=0.0,
+    body_gap=0.06,
+    pad_up=0.015,
+    finger_half_width=0.02,
+    grip_stiffness=1000.0,
+    gentle_force=8.0,
+    push=FRANKA_HAND_PUSH,
+    power_offset=(0.0, 0.0),
+)
+
+
 class Gripper(abc.ABC):
     """Base class for a gripper instance (a name in the taxonomy)."""
 
@@ -69,6 +152,13 @@ class Gripper(abc.ABC):
     grasp_z_offset: float = 0.0
     #: seconds a full close (or a seal) takes after the command switches; what an expert waits
     actuation_time: float = 0.5
+    #: geometry and grasp parameters the scripted experts read (see :class:`GraspParams`); a
+    #: subclass sets its own (values it does not know stay ``None``)
+    grasp: ClassVar[GraspParams] = GraspParams()
+    #: wrist camera position and look-at target in the base frame (``None``: placed from the
+    #: gripper's geometry, see :func:`miga_envs.scene.wrist_camera_placement`)
+    wrist_camera_pos: ClassVar[tuple[float, float, float] | None] = None
+    wrist_camera_target: ClassVar[tuple[float, float, float] | None] = None
 
     def __init__(self) -> None:
         self.prefix = ""

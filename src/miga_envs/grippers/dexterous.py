@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 
 from miga_envs.grippers._servo import ServoGripper
+from miga_envs.grippers.base import PROVISIONAL_GRASP
 
 
 class InspireHand(ServoGripper):
@@ -18,6 +19,8 @@ class InspireHand(ServoGripper):
 
     name = "inspire_hand"
     actuation_time = 0.8
+    #: power grasp 1 cm below the object's centre; finger values provisional (not measured)
+    grasp = PROVISIONAL_GRASP.replace(lift_speed=0.005, power_offset=(0.0, -0.01))
     ctrl_open = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     ctrl_closed = (0.05, 0.6, 1.54, 1.54, 1.54, 1.54)
     opening_joints = (

@@ -14,7 +14,7 @@ from __future__ import annotations
 import mujoco
 
 from miga_envs.grippers._servo import ServoGripper
-from miga_envs.grippers.base import GripperError
+from miga_envs.grippers.base import PROVISIONAL_GRASP, GripperError
 from miga_envs.grippers.parallel import FrankaHand
 from miga_envs.grippers.soft import Soft2F
 from miga_envs.grippers.suction import CobotPump
@@ -49,6 +49,8 @@ class SO101Jaw(ServoGripper):
 
     name = "so101_jaw"
     actuation_time = 0.5
+    #: finger values provisional (not measured on this model)
+    grasp = PROVISIONAL_GRASP.replace(lift_speed=0.02)
     ctrl_open, ctrl_closed = (0.0,), (-1.42,)
     opening_joints = (("jaw", 0.0, -1.25),)
 
@@ -70,6 +72,8 @@ class OpenArmGripper(FrankaHand):
     """OpenArm two-finger gripper: the Franka Hand's rack-and-pinion model with its own mass."""
 
     name = "openarm_gripper"
+    #: not the Franka Hand's measured values: provisional ones (not measured on this model)
+    grasp = PROVISIONAL_GRASP.replace(lift_speed=0.02)
 
     def build_spec(self) -> mujoco.MjSpec:
         return set_total_mass(super().build_spec(), self.instance.mass_kg, self.name)
@@ -88,6 +92,8 @@ class SO101SoftFingers(Soft2F):
     """SO-101 add-on soft fingers: the two-finger soft gripper model with its own mass."""
 
     name = "so101_soft_fingers"
+    #: not the soft gripper's measured values: provisional ones (not measured on this model)
+    grasp = PROVISIONAL_GRASP.replace(lift_speed=0.005)
 
     def build_spec(self) -> mujoco.MjSpec:
         return set_total_mass(super().build_spec(), self.instance.mass_kg, self.name)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import mujoco
+import numpy as np
 
 from miga_envs.grippers._servo import ServoGripper
+from miga_envs.grippers.base import FRANKA_HAND_PUSH, GraspParams, PushConfig
 
 
 class FrankaHand(ServoGripper):
@@ -16,6 +18,18 @@ class FrankaHand(ServoGripper):
 
     name = "franka_hand"
     actuation_time = 0.6
+    grasp = GraspParams(
+        lift_speed=0.02,
+        aperture_half_gaps=tuple(float(v) for v in np.linspace(0.040, 0.0, 11)),
+        tip_reach=0.011,
+        body_gap=0.040,
+        pad_up=0.011,
+        finger_half_width=0.0105,
+        grip_stiffness=260.0,
+        gentle_force=8.0,
+        push=FRANKA_HAND_PUSH,
+        power_offset=(0.0, 0.0),
+    )
     ctrl_open, ctrl_closed = (0.0,), (0.04,)
     opening_joints = (("finger_left", 0.0, 0.04), ("finger_right", 0.0, 0.04))
 
@@ -35,6 +49,19 @@ class Robotiq2F85(ServoGripper):
 
     name = "robotiq_2f85"
     actuation_time = 0.6
+    grasp = GraspParams(
+        lift_speed=0.02,
+        aperture_half_gaps=(0.043, 0.039, 0.035, 0.031, 0.027, 0.023, 0.018, 0.014, 0.009, 0.005, 0.0),
+        tip_reach=0.021,
+        body_gap=0.080,
+        pad_up=0.020,
+        finger_half_width=0.011,
+        grip_stiffness=2500.0,
+        # the stiff linkage chatters at a lighter grip
+        gentle_force=15.0,
+        push=PushConfig(yaw=0.0, grip=1.0, lead=0.027, tip=0.021, dip=None, body_gap=0.080),
+        power_offset=(0.0, 0.0),
+    )
     ctrl_open, ctrl_closed = (0.0,), (0.829,)
     opening_joints = (("right_driver", 0.0, 0.829), ("left_driver", 0.0, 0.829))
 

@@ -19,7 +19,13 @@ import numpy as np
 
 from miga_envs.collision import VISUAL_CONAFFINITY, VISUAL_CONTYPE
 from miga_envs.grippers._servo import ServoGripper
-from miga_envs.grippers.base import GRIPPER_CONAFFINITY, GRIPPER_CONTYPE, GripperError, check_collision_bits
+from miga_envs.grippers.base import (
+    GRIPPER_CONAFFINITY,
+    GRIPPER_CONTYPE,
+    PROVISIONAL_GRASP,
+    GripperError,
+    check_collision_bits,
+)
 
 
 def gymnasium_robotics_assets() -> Path:
@@ -68,6 +74,12 @@ class ShadowHand(ServoGripper):
 
     name = "shadow_hand"
     actuation_time = 0.8
+    #: power grasp 2 cm towards the fingers and 2 cm up; the thumb opposes the fingers along tcp
+    #: y; pushes with the open hand (its fist curls up behind the tcp, above a thin plate's
+    #: edge); finger values provisional (not measured)
+    grasp = PROVISIONAL_GRASP.replace(
+        lift_speed=0.005, power_offset=(0.02, 0.02), opposition_axis="y", push_open=True
+    )
     wrist_kp = 30.0
     #: synergy end points, {actuator name: (open, closed)}; unlisted actuators stay at 0
     #: (tuned in simulation for a top-down grasp of a 5 cm box: the four fingers curl over the

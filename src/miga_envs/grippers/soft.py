@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from miga_envs.grippers.base import Gripper
+from miga_envs.grippers.base import PROVISIONAL_GRASP, GraspParams, Gripper, PushConfig
 
 _SEGMENTS = 5
 
@@ -24,6 +24,18 @@ class Soft2F(Gripper):
 
     name = "soft_2f"
     actuation_time = 0.6
+    grasp = GraspParams(
+        lift_speed=0.005,
+        aperture_half_gaps=(0.050, 0.042, 0.034, 0.027, 0.020, 0.014, 0.008, 0.003, -0.002, -0.005, -0.008),
+        tip_reach=0.021,
+        body_gap=0.080,
+        pad_up=0.012,
+        finger_half_width=0.011,
+        grip_stiffness=PROVISIONAL_GRASP.grip_stiffness,
+        gentle_force=8.0,
+        push=PushConfig(yaw=0.0, grip=-1.0, lead=0.063, tip=0.021, dip=None, body_gap=0.080),
+        power_offset=(0.0, 0.0),
+    )
 
     @property
     def dof(self) -> int:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from miga_envs.grippers.base import Gripper
+from miga_envs.grippers.base import PROVISIONAL_GRASP, Gripper
 
 LIP_SEGMENTS = 8
 
@@ -26,6 +26,9 @@ class SuctionCup(Gripper):
     grasp_target = "top"
     grasp_z_offset = -0.002  # press 2 mm into the bellows' compliance so the lip touches
     actuation_time = 0.2
+    #: a cup has no fingers: the finger values are what a finger strategy plans with when it
+    #: runs on a cup (the cross-strategy experiment)
+    grasp = PROVISIONAL_GRASP.replace(lift_speed=0.02)
     asset = ""
 
     @property

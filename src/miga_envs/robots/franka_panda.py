@@ -83,7 +83,7 @@ def _quat_rx(angle: float) -> list[float]:
 
 
 @cache
-def _read_chain() -> list[dict]:
+def read_chain() -> list[dict]:
     """Per link: name, pos, quat (as shipped), mass and mesh stem, from ``chain.xml``."""
     root = ET.parse(franka_assets_dir() / "chain.xml").getroot()
     links = []
@@ -134,7 +134,7 @@ class FrankaPanda(Arm):
         spec = mujoco.MjSpec()
         spec.modelname = "franka_panda"
         spec.compiler.degree = False
-        links = _read_chain()
+        links = read_chain()
         for link in links:
             stem = link["mesh"]
             vis_file = str(assets / self.mesh / f"{stem}.stl")

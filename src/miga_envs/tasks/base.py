@@ -22,24 +22,33 @@ from __future__ import annotations
 
 import string
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, ClassVar
+from dataclasses import dataclass
+from typing import ClassVar, Protocol
 
 import mujoco
 import numpy as np
 
-from miga_envs.collision import DYNAMIC_CONAFFINITY, DYNAMIC_CONTYPE
+from miga_envs.contact import GripperContacts
+from miga_envs.tasks.helpers import (
+    CONTACT_SOLIMP,
+    CONTACT_SOLREF,
+    FreeObject,
+    add_free_geom,
+    box_inertia,
+    set_body_mass,
+    set_box_half_size,
+)
 from miga_taxonomy import default_taxonomy
 
-if TYPE_CHECKING:  # pragma: no cover
-    from miga_envs.scene import Scene
+
+class BoundScene(Protocol):
+    """What :meth:`Task.bind` needs of the compiled scene (:class:`miga_envs.scene.Scene` has it)."""
+
+    @property
+    def contacts(self) -> GripperContacts: ...
+
 
 CATEGORIES = ("flat", "stacked", "constrained", "semantic")
-#: contact parameters of the table, the floor and the task objects: stiffer than MuJoCo's
-#: defaults (light objects squeezed between a stiff arm and the table would otherwise sink
-#: centimetres into it); the timeconst stays above 2 physics timesteps
-CONTACT_SOLREF = (0.005, 1.0)
-CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 
 
 @dataclass(frozen=True)
@@ -58,41 +67,6 @@ class SceneLayout:
     def workspace_center(self) -> np.ndarray:
         """A point on the table in easy reach of every arm."""
         return np.array([0.5, 0.0, self.table_top_z])
-
-
-@dataclass
-class FreeObject:
-    """A body with a free joint, resolved after compile (see :meth:`Task.add_free_box`)."""
-
-    name: str
-    body_id: int = -1
-    qpos_adr: int = -1
-    dof_adr: int = -1
-    geom_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
-    rest_pos: np.ndarray = field(default_factory=lambda: np.zeros(3))
-
-    def bind(self, model: mujoco.MjModel) -> None:
-        self.body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, self.name)
-        if self.body_id < 0:
-            raise RuntimeError(f"object body {self.name!r} is not in the compiled model")
-        jnt = model.body_jntadr[self.body_id]
-        if jnt < 0 or model.jnt_type[jnt] != mujoco.mjtJoint.mjJNT_FREE:
-            raise RuntimeError(f"object body {self.name!r} has no free joint")
-        self.qpos_adr, self.dof_adr = int(model.jnt_qposadr[jnt]), int(model.jnt_dofadr[jnt])
-        self.geom_ids = np.flatnonzero(model.geom_bodyid == self.body_id)
-
-    def set_pose(
-        self, data: mujoco.MjData, pos: Sequence[float], quat: Sequence[float] = (1, 0, 0, 0)
-    ) -> None:
-        data.qpos[self.qpos_adr : self.qpos_adr + 3] = pos
-        data.qpos[self.qpos_adr + 3 : self.qpos_adr + 7] = np.asarray(quat) / np.linalg.norm(quat)
-        data.qvel[self.dof_adr : self.dof_adr + 6] = 0.0
-
-    def pos(self, data: mujoco.MjData) -> np.ndarray:
-        return data.qpos[self.qpos_adr : self.qpos_adr + 3].copy()
-
-    def quat(self, data: mujoco.MjData) -> np.ndarray:
-        return data.qpos[self.qpos_adr + 3 : self.qpos_adr + 7].copy()
 
 
 class Task:
@@ -128,7 +102,9 @@ class Task:
         if options:
             raise TypeError(f"task {self.name!r} takes no options, got {sorted(options)}")
         self.objects: dict[str, FreeObject] = {}
-        self.scene: Scene | None = None
+        self.scene: BoundScene | None = None
+        self.contacts: GripperContacts | None = None
+        self._scratch: mujoco.MjData | None = None
 
     # --- identity ------------------------------------------------------------------------------
     @classmethod
@@ -217,24 +193,11 @@ class Task:
         rgba: Sequence[float] = (0.8, 0.2, 0.2, 1.0),
         friction: Sequence[float] = (1.0, 0.005, 0.0001),
     ) -> mujoco.MjsBody:
-        """A free box (DYNAMIC collision bits), tracked as a :class:`FreeObject` named ``name``."""
-        body = spec.worldbody.add_body(name=name, pos=list(pos))
-        body.add_freejoint(name=f"{name}_joint")
-        body.add_geom(
-            name=f"{name}_geom",
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=list(half_size),
-            mass=mass,
-            rgba=list(rgba),
-            friction=list(friction),
-            contype=DYNAMIC_CONTYPE,
-            conaffinity=DYNAMIC_CONAFFINITY,
-            condim=4,
-            solref=list(CONTACT_SOLREF),
-            solimp=list(CONTACT_SOLIMP),
+        """A free box (DYNAMIC collision bits), tracked as a :class:`FreeObject` named ``name``
+        (:func:`miga_envs.tasks.helpers.add_free_geom` with a box)."""
+        return add_free_geom(
+            self, spec, name, mujoco.mjtGeom.mjGEOM_BOX, half_size, mass, pos, rgba, friction=friction
         )
-        self.objects[name] = FreeObject(name)
-        return body
 
     def workspace(self, layout: SceneLayout) -> tuple[np.ndarray, np.ndarray]:
         """Box (low, high) the controller keeps the tcp goal in: over the table, up to 0.6 m."""
@@ -248,10 +211,24 @@ class Task:
         """Height the controller keeps every corner of the gripper above (a virtual wall)."""
         return layout.table_top_z - 0.001
 
-    def bind(self, model: mujoco.MjModel, scene: Scene) -> None:
+    def bind(self, model: mujoco.MjModel, scene: BoundScene) -> None:
+        """Resolve ids in the compiled model (every :class:`FreeObject`); keep the scene's
+        gripper-contact queries (:attr:`contacts`)."""
         self.scene = scene
+        self.contacts = scene.contacts
         for obj in self.objects.values():
             obj.bind(model)
+
+    def commit_model_edits(self, model: mujoco.MjModel) -> None:
+        """Recompute the model constants that depend on sizes and masses (``mj_setConst``) after
+        a randomization edit, on a scratch ``MjData`` (the episode's data is untouched)."""
+        if self._scratch is None or self._scratch.model is not model:
+            self._scratch = mujoco.MjData(model)
+        mujoco.mj_setConst(model, self._scratch)
+
+    def gripper_touches(self, data: mujoco.MjData, body_id: int) -> bool:
+        """Whether the gripper touches body ``body_id`` (False before :meth:`bind`)."""
+        return bool(self.contacts is not None and self.contacts.touches_body(data, body_id))
 
     # --- episode -------------------------------------------------------------------------------
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
@@ -278,8 +255,109 @@ class Task:
         """Standard 'lifted above a height while held' rule: ``lift``, ``lifted``, ``held``."""
         height = self.success_height if height is None else height
         lift = float(obj.pos(data)[2] - obj.rest_pos[2])
-        held = bool(self.scene is not None and self.scene.gripper_touches(data, obj.body_id))
-        return {"lift": lift, "lifted": lift >= height, "held": held}
+        return {"lift": lift, "lifted": lift >= height, "held": self.gripper_touches(data, obj.body_id)}
+
+
+class LiftHoldTask(Task):
+    """The lift-and-hold success rule every benchmark task shares.
+
+    Success: the :attr:`target` rises :attr:`success_height` above its rest height while the
+    gripper holds it, for :attr:`hold_steps` consecutive control steps, with the task's
+    constraint holding throughout the episode.
+
+    ``info`` (from :meth:`evaluate`): ``is_success``; ``lift`` (m above the rest height),
+    ``lifted`` (``lift >= success_height``), ``held`` (:meth:`is_held`), ``held_steps`` (the
+    current streak of control steps that were lifted, held, met every :meth:`hold_conditions`
+    and kept the constraint), ``hold_steps`` (how many are needed), ``constraint_ok`` (every
+    constraint part has held since the reset); then one entry per constraint part
+    (:meth:`constraint_parts`, latched: a part that is False once stays False until the next
+    reset), per hold condition and per reported value (:meth:`report_parts`).
+
+    The streak advances once per control step (when ``data.time`` moved since the last call), so
+    evaluating the same state twice does not count twice; it and the latches restart in
+    :meth:`on_settled`. Subclasses set :attr:`target` and override the hooks they need.
+    """
+
+    #: name of the object the rule is about
+    target: ClassVar[str] = "object"
+    #: consecutive control steps the object must stay lifted and held
+    hold_steps: ClassVar[int] = 10
+    #: name of the static fixture body whose pose :meth:`environment_state` appends (or "")
+    fixture_body: ClassVar[str] = ""
+
+    def __init__(self, **options) -> None:
+        super().__init__(**options)
+        self._streak = 0
+        self._last_time = -1.0
+        self._latched: dict[str, bool] = {}
+
+    # --- hooks for subclasses --------------------------------------------------------------------
+    def reset_trackers(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """Start the episode's "throughout" records (called after settling)."""
+
+    def update_trackers(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """Advance the "throughout" records by one control step."""
+
+    def constraint_parts(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, bool]:
+        """The task's constraint, one bool per part (True: kept), on the current state and the
+        trackers; each part is latched (once False, False until the reset)."""
+        return {}
+
+    def hold_conditions(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, bool]:
+        """Further conditions a held step must meet now (not latched), e.g. ``uncovered``."""
+        return {}
+
+    def report_parts(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict:
+        """Values ``info`` reports that are not part of the rule (e.g. ``in_slot``)."""
+        return {}
+
+    def is_held(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+        """Whether the gripper holds the target (default: it touches the target; a task may
+        restrict where)."""
+        return self.gripper_touches(data, self.objects[self.target].body_id)
+
+    def environment_state(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        """Object poses (position, wxyz quaternion each), then the fixture's pose if the task has
+        one (:attr:`fixture_body`: its position and orientation are randomized per episode)."""
+        state = super().environment_state(model, data)
+        if not self.fixture_body:
+            return state
+        b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, self.fixture_body)
+        return np.concatenate([state, data.xpos[b], data.xquat[b]]).astype(np.float32)
+
+    # --- the rule ----------------------------------------------------------------------------------
+    def on_settled(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        super().on_settled(model, data)
+        self._streak = 0
+        self._last_time = float(data.time)
+        self._latched = {}
+        self.reset_trackers(model, data)
+
+    def evaluate(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict:
+        advanced = float(data.time) > self._last_time + 1e-9
+        if advanced:
+            self.update_trackers(model, data)
+        obj = self.objects[self.target]
+        lift = float(obj.pos(data)[2] - obj.rest_pos[2])
+        parts = {"lift": lift, "lifted": lift >= self.success_height, "held": bool(self.is_held(model, data))}
+        for k, v in self.constraint_parts(model, data).items():
+            self._latched[k] = bool(self._latched.get(k, True) and v)
+        ok = all(self._latched.values())
+        conditions = {k: bool(v) for k, v in self.hold_conditions(model, data).items()}
+        ok_now = bool(parts["lifted"] and parts["held"] and ok and all(conditions.values()))
+        if advanced:
+            self._streak = self._streak + 1 if ok_now else 0
+            self._last_time = float(data.time)
+        return {
+            "is_success": bool(self._streak >= self.hold_steps and ok),
+            **parts,
+            "held_steps": int(self._streak),
+            "hold_steps": int(self.hold_steps),
+            "constraint_ok": bool(ok),
+            **dict(self._latched),
+            **conditions,
+            **self.report_parts(model, data),
+        }
 
 
 def gripper_phrase(instance: str) -> str:
@@ -291,22 +369,17 @@ def gripper_phrase(instance: str) -> str:
     return desc
 
 
-# --- model edits for randomization (call mujoco.mj_setConst(model, data) after mass edits) -----
-def set_box_half_size(model: mujoco.MjModel, geom_id: int, half_size: Sequence[float]) -> None:
-    """Resize a box geom in the compiled model (size, bounding sphere and box)."""
-    hs = np.asarray(half_size, dtype=float)
-    model.geom_size[geom_id] = hs
-    model.geom_rbound[geom_id] = float(np.linalg.norm(hs))
-    model.geom_aabb[geom_id] = np.concatenate([np.zeros(3), hs])
-
-
-def set_body_mass(model: mujoco.MjModel, body_id: int, mass: float) -> None:
-    """Scale a body's mass and inertia to ``mass``."""
-    scale = mass / model.body_mass[body_id]
-    model.body_mass[body_id] = mass
-    model.body_inertia[body_id] *= scale
-
-
-def box_inertia(mass: float, half_size: Sequence[float]) -> np.ndarray:
-    x, y, z = (2 * np.asarray(half_size, dtype=float)) ** 2
-    return mass / 12.0 * np.array([y + z, x + z, x + y])
+__all__ = [
+    "CATEGORIES",
+    "CONTACT_SOLIMP",
+    "CONTACT_SOLREF",
+    "BoundScene",
+    "FreeObject",
+    "LiftHoldTask",
+    "SceneLayout",
+    "Task",
+    "box_inertia",
+    "gripper_phrase",
+    "set_body_mass",
+    "set_box_half_size",
+]

@@ -10,7 +10,8 @@
   room above it, so every gripper comes in from the side (tcp horizontal), draws the object out
   from under the board and then lifts it.
 
-Every task here and in :mod:`miga_envs.tasks.semantic` uses :class:`LiftHoldTask`: success is
+Every task here and in :mod:`miga_envs.tasks.semantic` uses
+:class:`~miga_envs.tasks.base.LiftHoldTask`: success is
 the object lifted by the task's height above its rest pose, touched by the gripper, for
 ``hold_steps`` consecutive control steps, with the task's constraint holding throughout the
 episode. Fixtures (walls, bins, shelves) are STATIC geometry (:mod:`miga_envs.collision`).
@@ -19,253 +20,13 @@ episode. Fixtures (walls, bins, shelves) are STATIC geometry (:mod:`miga_envs.co
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import ClassVar
 
 import mujoco
 import numpy as np
 
-from miga_envs.collision import DYNAMIC_CONAFFINITY, DYNAMIC_CONTYPE, STATIC_CONAFFINITY, STATIC_CONTYPE
 from miga_envs.registration import register_task
-from miga_envs.tasks.base import (
-    CONTACT_SOLIMP,
-    CONTACT_SOLREF,
-    SceneLayout,
-    Task,
-    box_inertia,
-    set_box_half_size,
-)
-
-FIXTURE_RGBA = (0.62, 0.66, 0.72, 1.0)
-
-
-# --- shared helpers (also used by the semantic tasks) --------------------------------------------
-def yaw_quat(yaw: float) -> np.ndarray:
-    return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
-
-
-def rot2(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s], [s, c]])
-
-
-def add_static_box(
-    body: mujoco.MjsBody,
-    name: str,
-    half_size: Sequence[float],
-    pos: Sequence[float],
-    rgba: Sequence[float] = FIXTURE_RGBA,
-    friction: Sequence[float] = (1.0, 0.005, 0.0001),
-):
-    """A fixture box (STATIC collision bits: touches objects and grippers, never other fixtures)."""
-    return body.add_geom(
-        name=name,
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=list(half_size),
-        pos=list(pos),
-        rgba=list(rgba),
-        friction=list(friction),
-        contype=STATIC_CONTYPE,
-        conaffinity=STATIC_CONAFFINITY,
-        solref=list(CONTACT_SOLREF),
-        solimp=list(CONTACT_SOLIMP),
-    )
-
-
-def add_dynamic_geom(
-    body: mujoco.MjsBody,
-    name: str,
-    gtype,
-    size: Sequence[float],
-    pos: Sequence[float],
-    mass: float,
-    rgba: Sequence[float],
-    friction: Sequence[float] = (1.0, 0.005, 0.0001),
-):
-    """A geom of a free object (DYNAMIC collision bits, the tasks' stiff contact parameters)."""
-    return body.add_geom(
-        name=name,
-        type=gtype,
-        size=list(size),
-        pos=list(pos),
-        mass=mass,
-        rgba=list(rgba),
-        friction=list(friction),
-        contype=DYNAMIC_CONTYPE,
-        conaffinity=DYNAMIC_CONAFFINITY,
-        condim=4,
-        solref=list(CONTACT_SOLREF),
-        solimp=list(CONTACT_SOLIMP),
-    )
-
-
-def set_cylinder_size(model: mujoco.MjModel, geom_id: int, radius: float, half_height: float) -> None:
-    """Resize a cylinder geom in the compiled model (size, bounding sphere and box)."""
-    model.geom_size[geom_id, :2] = (radius, half_height)
-    model.geom_rbound[geom_id] = math.hypot(radius, half_height)
-    model.geom_aabb[geom_id] = (0.0, 0.0, 0.0, radius, radius, half_height)
-
-
-def cylinder_inertia(mass: float, radius: float, half_height: float) -> np.ndarray:
-    h = 2 * half_height
-    ixx = mass * (3 * radius**2 + h**2) / 12.0
-    return np.array([ixx, ixx, 0.5 * mass * radius**2])
-
-
-def set_body_inertia(
-    model: mujoco.MjModel, body_id: int, parts: Sequence[tuple[float, Sequence[float], np.ndarray]]
-) -> None:
-    """Mass, centre of mass and principal inertia of a rigid body made of axis-aligned parts.
-
-    ``parts``: ``(mass, centre in the body frame, diagonal inertia about the part's centre)``.
-    """
-    masses = np.array([p[0] for p in parts], dtype=float)
-    centres = np.array([p[1] for p in parts], dtype=float)
-    total = float(masses.sum())
-    com = (masses[:, None] * centres).sum(axis=0) / total
-    tensor = np.zeros((3, 3))
-    for m, c, diag in parts:
-        d = np.asarray(c, float) - com
-        tensor += np.diag(diag) + m * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
-    evals, evecs = np.linalg.eigh(tensor)
-    if np.linalg.det(evecs) < 0:
-        evecs[:, 0] = -evecs[:, 0]
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, evecs.flatten())
-    model.body_mass[body_id] = total
-    model.body_ipos[body_id] = com
-    model.body_inertia[body_id] = np.maximum(evals, 1e-9)
-    model.body_iquat[body_id] = quat
-
-
-def gripper_contact(scene, data: mujoco.MjData, geom_ids) -> bool:
-    """Whether any gripper geom touches one of ``geom_ids`` (active contacts only: a suction
-    lip's margin contacts within its gap do not touch)."""
-    if data.ncon == 0:
-        return False
-    n = data.ncon
-    g1, g2 = data.contact.geom1[:n], data.contact.geom2[:n]
-    active = data.contact.exclude[:n] == 0
-    mine1 = np.isin(g1, scene.gripper_geom_ids)
-    mine2 = np.isin(g2, scene.gripper_geom_ids)
-    hit = (mine1 & np.isin(g2, geom_ids)) | (mine2 & np.isin(g1, geom_ids))
-    return bool(np.any(hit & active))
-
-
-def gripper_normal_force(scene, model: mujoco.MjModel, data: mujoco.MjData, body_id: int) -> float:
-    """Sum of the normal forces (N) of the active contacts between the gripper and body ``body_id``."""
-    total = 0.0
-    f6 = np.zeros(6)
-    gg = scene.gripper_geom_ids
-    for i in range(data.ncon):
-        c = data.contact[i]
-        if c.exclude != 0 or c.efc_address < 0:
-            continue
-        g1, g2 = int(c.geom1), int(c.geom2)
-        if (g1 in gg and model.geom_bodyid[g2] == body_id) or (g2 in gg and model.geom_bodyid[g1] == body_id):
-            mujoco.mj_contactForce(model, data, i, f6)
-            total += abs(float(f6[0]))
-    return total
-
-
-def tilt_deg(quat: np.ndarray) -> float:
-    """Angle (degrees) between a body's z axis and the world vertical."""
-    _, x, y, _ = np.asarray(quat, float) / np.linalg.norm(quat)
-    zz = 1.0 - 2.0 * (x * x + y * y)
-    return math.degrees(math.acos(float(np.clip(zz, -1.0, 1.0))))
-
-
-# --- the success-rule base class ----------------------------------------------------------------
-class LiftHoldTask(Task):
-    """A task whose rule is "lift the target, hold it for ``hold_steps`` control steps, and keep
-    the task's constraint throughout the episode".
-
-    ``info`` (from :meth:`evaluate`) carries ``is_success`` and the rule's parts: ``lift`` (m
-    above the rest height), ``lifted`` (``lift >= success_height``), ``held`` (the gripper
-    touches the part of the target the task allows), ``held_steps`` (consecutive control steps
-    with lifted and held and the constraint holding), ``hold_steps`` (how many are needed),
-    ``constraint_ok`` (the task's constraint has held since the reset), plus the task's own
-    parts (:meth:`constraint_parts`).
-
-    The counters advance once per control step (when ``data.time`` moved since the last call),
-    so evaluating the same state twice does not count twice. They restart in :meth:`on_settled`.
-    """
-
-    #: name of the object the rule is about
-    target: ClassVar[str] = "object"
-    #: consecutive control steps the object must stay lifted and held
-    hold_steps: ClassVar[int] = 10
-
-    def __init__(self, **options) -> None:
-        super().__init__(**options)
-        self._streak = 0
-        self._last_time = -1.0
-        self._scratch: mujoco.MjData | None = None
-
-    def bind(self, model: mujoco.MjModel, scene) -> None:
-        super().bind(model, scene)
-        self._scratch = mujoco.MjData(model)
-
-    def commit_model_edits(self, model: mujoco.MjModel) -> None:
-        """Recompute the model's derived constants after size / mass edits (on a scratch data)."""
-        mujoco.mj_setConst(model, self._scratch)
-
-    # --- hooks for subclasses ----------------------------------------------------------------
-    def reset_trackers(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        """Start the episode's "throughout" records (called after settling)."""
-
-    def update_trackers(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        """Advance the "throughout" records by one control step."""
-
-    def constraint_parts(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict:
-        """The task's constraint: must contain ``constraint_ok`` (bool, throughout)."""
-        return {"constraint_ok": True}
-
-    def held_parts(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict:
-        """``held``: the gripper touches the target (a task may restrict where)."""
-        obj = self.objects[self.target]
-        return {"held": bool(self.scene is not None and self.scene.gripper_touches(data, obj.body_id))}
-
-    #: name of the static fixture body whose pose :meth:`environment_state` appends (or "")
-    fixture_body: ClassVar[str] = ""
-
-    def environment_state(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-        """Object poses (position, wxyz quaternion each), then the fixture's pose if the task has
-        one (its position and orientation are randomized per episode)."""
-        state = super().environment_state(model, data)
-        if not self.fixture_body:
-            return state
-        b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, self.fixture_body)
-        return np.concatenate([state, data.xpos[b], data.xquat[b]]).astype(np.float32)
-
-    # --- the rule ----------------------------------------------------------------------------
-    def on_settled(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        super().on_settled(model, data)
-        self._streak = 0
-        self._last_time = float(data.time)
-        self.reset_trackers(model, data)
-
-    def evaluate(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict:
-        advanced = float(data.time) > self._last_time + 1e-9
-        if advanced:
-            self.update_trackers(model, data)
-        obj = self.objects[self.target]
-        lift = float(obj.pos(data)[2] - obj.rest_pos[2])
-        parts = {"lift": lift, "lifted": lift >= self.success_height}
-        parts.update(self.held_parts(model, data))
-        cons = self.constraint_parts(model, data)
-        ok_now = bool(parts["lifted"] and parts["held"] and cons["constraint_ok"])
-        if advanced:
-            self._streak = self._streak + 1 if ok_now else 0
-            self._last_time = float(data.time)
-        success = bool(self._streak >= self.hold_steps and cons["constraint_ok"])
-        return {
-            "is_success": success,
-            **parts,
-            "held_steps": int(self._streak),
-            "hold_steps": int(self.hold_steps),
-            **cons,
-        }
+from miga_envs.tasks.base import LiftHoldTask, SceneLayout, box_inertia, set_box_half_size
+from miga_envs.tasks.helpers import add_static_box, rot2, yaw_quat
 
 
 # --- WallSlot -----------------------------------------------------------------------------------
@@ -293,6 +54,9 @@ class WallSlot(LiftHoldTask):
     """
 
     name = "WallSlot"
+    # tabletop arms: not the SO-101: its cup succeeds (20/20) but its jaws do not hold the box
+    # after the slide-out (0/20) (`bench/bench_expert_success.py --tasks WallSlot --platforms so101
+    # --episodes 20`, tasks opened to so101 for the measurement)
     fixture_body = "slot"
     category = "constrained"
     gripper_types = ("parallel_jaw", "three_finger", "suction")
@@ -378,10 +142,10 @@ class WallSlot(LiftHoldTask):
         """Unit vector (world xy) along the slot."""
         return rot2(self.slot_yaw) @ np.array([0.0, 1.0])
 
-    def constraint_parts(self, model, data) -> dict:
+    def report_parts(self, model, data) -> dict:
         p = self.objects["object"].pos(data)[:2] - self.slot_center
         along = float(np.dot(p, self.slot_axis()))
-        return {"constraint_ok": True, "in_slot": bool(abs(along) < self.wall_half_len)}
+        return {"in_slot": bool(abs(along) < self.wall_half_len)}
 
 
 # --- NarrowBin ----------------------------------------------------------------------------------
@@ -409,6 +173,9 @@ class NarrowBin(LiftHoldTask):
     """
 
     name = "NarrowBin"
+    # tabletop arms: not the SO-101: its cup and soft fingers succeed (20/20) but its jaws do
+    # not (5/20) (`bench/bench_expert_success.py --tasks NarrowBin --platforms so101 --episodes
+    # 20`, tasks opened to so101 for the measurement)
     fixture_body = "bin"
     category = "constrained"
     gripper_types = ("parallel_jaw", "soft", "suction")
@@ -488,11 +255,11 @@ class NarrowBin(LiftHoldTask):
         """Unit vector (world xy) along the bin's long axis."""
         return rot2(self.bin_yaw) @ np.array([0.0, 1.0])
 
-    def constraint_parts(self, model, data) -> dict:
+    def report_parts(self, model, data) -> dict:
         p = self.objects["object"].pos(data)
         local = rot2(self.bin_yaw).T @ (p[:2] - self.bin_center)
         inside = bool(np.all(np.abs(local) < self.bin_inner) and p[2] - self.top_z < self.wall_height)
-        return {"constraint_ok": True, "in_bin": inside}
+        return {"in_bin": inside}
 
 
 # --- LowShelf -----------------------------------------------------------------------------------
@@ -521,6 +288,10 @@ class LowShelf(LiftHoldTask):
     """
 
     name = "LowShelf"
+    # tabletop arms: not the SO-101: every strategy comes in with the tcp horizontal, which the
+    # 5 joints cannot hold (0/20 with every SO-101 gripper) (`bench/bench_expert_success.py
+    # --tasks LowShelf --platforms so101 --episodes 20`, tasks opened to so101 for the
+    # measurement)
     fixture_body = "shelf"
     category = "constrained"
     gripper_types = ("parallel_jaw", "soft", "suction")
@@ -606,11 +377,11 @@ class LowShelf(LiftHoldTask):
         xy = front + axis * (depth + reach) + perp * lateral
         obj.set_pose(data, (*xy, self.top_z + half[2] + 0.0005), yaw_quat(yaw))
 
-    def constraint_parts(self, model, data) -> dict:
+    def report_parts(self, model, data) -> dict:
         p = self.objects["object"].pos(data)
         bx, by, _ = self.BOARD_HALF
         d = p[:2] - self.front_point
         along = float(np.dot(d, self.shelf_axis))
         across = float(np.dot(d, np.array([-self.shelf_axis[1], self.shelf_axis[0]])))
         under = bool(0.0 < along < 2 * bx and abs(across) < by and p[2] < self.underside_z)
-        return {"constraint_ok": True, "under_shelf": under}
+        return {"under_shelf": under}

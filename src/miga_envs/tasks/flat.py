@@ -11,7 +11,8 @@
   Fingers close across its diameter with the closing axis perpendicular to its axis (along the
   axis it is too long for any aperture); a suction cup seals only along the top line.
 
-Every task here and in :mod:`miga_envs.tasks.stacked` derives from :class:`LiftHoldTask`:
+Every task here and in :mod:`miga_envs.tasks.stacked` derives from
+:class:`~miga_envs.tasks.base.LiftHoldTask`:
 success is the target lifted by the task's height above its rest pose, touched by the gripper,
 for ``hold_steps`` consecutive control steps, with every part of the task's constraint holding
 throughout the episode (a constraint part that fails once stays failed).
@@ -20,25 +21,25 @@ throughout the episode (a constraint part that fails once stays failed).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import ClassVar
 
 import mujoco
 import numpy as np
 
-from miga_envs.collision import DYNAMIC_CONAFFINITY, DYNAMIC_CONTYPE, STATIC_CONAFFINITY, STATIC_CONTYPE
+from miga_envs.collision import DYNAMIC_CONAFFINITY, STATIC_CONTYPE
+from miga_envs.contact import body_touches
 from miga_envs.registration import register_task
-from miga_envs.tasks.base import (
-    CONTACT_SOLIMP,
-    CONTACT_SOLREF,
-    FreeObject,
-    SceneLayout,
-    Task,
-    box_inertia,
-    set_box_half_size,
+from miga_envs.tasks.base import LiftHoldTask, SceneLayout
+from miga_envs.tasks.helpers import (
+    STAND_RGBA,
+    add_free_geom,
+    add_static_box,
+    quat_mul,
+    set_box,
+    set_cylinder,
+    set_sphere,
+    yaw_quat,
 )
 
-STAND_RGBA = (0.46, 0.5, 0.56, 1.0)
 #: collision bits of a porous object (a felt-covered ball): it touches the table, fixtures, other
 #: objects and gripper links like any free object, but never a suction pad (``PAD`` bits), so an
 #: ``adhesion`` cup finds nothing to hold: the vacuum leaks through the felt. Built from the
@@ -48,186 +49,6 @@ POROUS_CONTYPE, POROUS_CONAFFINITY = STATIC_CONTYPE, DYNAMIC_CONAFFINITY
 #: CONTACT_SOLREF (0.005 s, 2.5 physics steps) a 1.5 cm plate squeezed from both sides chatters
 #: and can be ejected; MuJoCo's default 0.02 s holds it still
 SOFT_SOLREF = (0.02, 1.0)
-
-
-# --- shared helpers -------------------------------------------------------------------------------
-def yaw_quat(yaw: float) -> np.ndarray:
-    return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
-
-
-def quat_mul(a: Sequence[float], b: Sequence[float]) -> np.ndarray:
-    out = np.zeros(4)
-    mujoco.mju_mulQuat(out, np.asarray(a, dtype=float), np.asarray(b, dtype=float))
-    return out
-
-
-def add_static_box(
-    parent: mujoco.MjsBody,
-    name: str,
-    half_size: Sequence[float],
-    pos: Sequence[float],
-    rgba: Sequence[float] = STAND_RGBA,
-    friction: Sequence[float] = (1.0, 0.005, 0.0001),
-):
-    """A fixture box with STATIC collision bits (touches objects and grippers)."""
-    return parent.add_geom(
-        name=name,
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=list(half_size),
-        pos=list(pos),
-        rgba=list(rgba),
-        friction=list(friction),
-        contype=STATIC_CONTYPE,
-        conaffinity=STATIC_CONAFFINITY,
-        solref=list(CONTACT_SOLREF),
-        solimp=list(CONTACT_SOLIMP),
-    )
-
-
-def add_free_geom(
-    task: Task,
-    spec: mujoco.MjSpec,
-    name: str,
-    geom_type: mujoco.mjtGeom,
-    size: Sequence[float],
-    mass: float,
-    pos: Sequence[float],
-    rgba: Sequence[float],
-    quat: Sequence[float] = (1, 0, 0, 0),
-    friction: Sequence[float] = (1.0, 0.005, 0.0001),
-    solref: Sequence[float] = CONTACT_SOLREF,
-) -> mujoco.MjsBody:
-    """A free body with one geom of any type (DYNAMIC bits), tracked as a :class:`FreeObject`.
-
-    ``solref``: contact time constant and damping ratio; thin, light objects pinched between two
-    fingers need a softer contact than :data:`CONTACT_SOLREF` (:data:`SOFT_SOLREF`).
-    """
-    body = spec.worldbody.add_body(name=name, pos=list(pos), quat=list(quat))
-    body.add_freejoint(name=f"{name}_joint")
-    body.add_geom(
-        name=f"{name}_geom",
-        type=geom_type,
-        size=list(size),
-        mass=mass,
-        rgba=list(rgba),
-        friction=list(friction),
-        contype=DYNAMIC_CONTYPE,
-        conaffinity=DYNAMIC_CONAFFINITY,
-        condim=4,
-        solref=list(solref),
-        solimp=list(CONTACT_SOLIMP),
-    )
-    task.objects[name] = FreeObject(name)
-    return body
-
-
-def set_box(model: mujoco.MjModel, obj: FreeObject, half_size: Sequence[float], mass: float) -> None:
-    """Resize a one-box object and set its mass and inertia."""
-    set_box_half_size(model, int(obj.geom_ids[0]), half_size)
-    model.body_mass[obj.body_id] = mass
-    model.body_inertia[obj.body_id] = box_inertia(mass, half_size)
-
-
-def set_sphere(model: mujoco.MjModel, obj: FreeObject, radius: float, mass: float) -> None:
-    g = int(obj.geom_ids[0])
-    model.geom_size[g] = (radius, 0.0, 0.0)
-    model.geom_rbound[g] = radius
-    model.geom_aabb[g] = (0.0, 0.0, 0.0, radius, radius, radius)
-    model.body_mass[obj.body_id] = mass
-    model.body_inertia[obj.body_id] = 0.4 * mass * radius**2
-
-
-def set_cylinder(
-    model: mujoco.MjModel, obj: FreeObject, radius: float, half_length: float, mass: float
-) -> None:
-    g = int(obj.geom_ids[0])
-    model.geom_size[g] = (radius, half_length, 0.0)
-    model.geom_rbound[g] = math.hypot(radius, half_length)
-    model.geom_aabb[g] = (0.0, 0.0, 0.0, radius, radius, half_length)
-    model.body_mass[obj.body_id] = mass
-    i_axis = 0.5 * mass * radius**2
-    i_cross = mass * (3 * radius**2 + (2 * half_length) ** 2) / 12.0
-    model.body_inertia[obj.body_id] = (i_cross, i_cross, i_axis)
-
-
-def touches(
-    model: mujoco.MjModel, data: mujoco.MjData, body_id: int, geom_ids: np.ndarray | Sequence[int]
-) -> bool:
-    """Whether body ``body_id`` has an active contact with any geom in ``geom_ids``."""
-    n = data.ncon
-    if n == 0:
-        return False
-    g1, g2 = data.contact.geom1[:n], data.contact.geom2[:n]
-    active = data.contact.exclude[:n] == 0
-    b = model.geom_bodyid
-    other = np.asarray(geom_ids, dtype=int)
-    hit = ((b[g1] == body_id) & np.isin(g2, other)) | ((b[g2] == body_id) & np.isin(g1, other))
-    return bool(np.any(hit & active))
-
-
-def tilt_angle(quat: Sequence[float]) -> float:
-    """Angle (rad) between the body's z axis and the world z axis."""
-    _w, x, y, _z = np.asarray(quat, dtype=float) / np.linalg.norm(quat)
-    zz = 1.0 - 2.0 * (x * x + y * y)
-    return float(math.acos(float(np.clip(zz, -1.0, 1.0))))
-
-
-class LiftHoldTask(Task):
-    """A lift-and-hold success rule with a latched constraint.
-
-    ``evaluate`` returns ``is_success``, ``lift`` (m above the rest height), ``lifted`` (lift >=
-    :attr:`success_height`), ``held`` (the gripper touches the target), ``hold_count``
-    (consecutive steps lifted and held with the constraint intact), ``constraint_ok`` and one
-    entry per constraint part (from :meth:`constraint_parts`, each latched: once False it stays
-    False until the next reset). Success: ``hold_count >= hold_steps``.
-
-    Subclasses set :attr:`target` and may override :meth:`constraint_parts`. ``evaluate`` is
-    meant to be called once per control step (the env does); it counts held steps.
-    """
-
-    #: name of the object to lift
-    target: ClassVar[str] = "object"
-    #: consecutive control steps the object must be held lifted
-    hold_steps: ClassVar[int] = 10
-
-    def __init__(self, **options) -> None:
-        super().__init__(**options)
-        self._hold_count = 0
-        self._latched: dict[str, bool] = {}
-
-    def on_settled(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        super().on_settled(model, data)
-        self._hold_count = 0
-        self._latched = {}
-
-    def refresh_constants(self, model: mujoco.MjModel) -> None:
-        """Recompute the model constants that depend on masses (``mj_setConst``) after a
-        randomization edit, on a scratch ``MjData`` (the episode's data is untouched)."""
-        if getattr(self, "_scratch", None) is None or self._scratch_model is not model:
-            self._scratch, self._scratch_model = mujoco.MjData(model), model
-        mujoco.mj_setConst(model, self._scratch)
-
-    def constraint_parts(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, bool]:
-        """The task's constraint, one bool per part, evaluated on the current state."""
-        return {}
-
-    def evaluate(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict:
-        obj = self.objects[self.target]
-        parts = self.lift_parts(data, obj)
-        for k, v in self.constraint_parts(model, data).items():
-            self._latched[k] = bool(self._latched.get(k, True) and v)
-        ok = all(self._latched.values())
-        if parts["lifted"] and parts["held"] and ok:
-            self._hold_count += 1
-        else:
-            self._hold_count = 0
-        return {
-            "is_success": bool(self._hold_count >= self.hold_steps),
-            **parts,
-            "hold_count": int(self._hold_count),
-            "constraint_ok": bool(ok),
-            **dict(self._latched),
-        }
 
 
 # --- FlatCase ------------------------------------------------------------------------------------
@@ -248,7 +69,7 @@ class FlatCase(LiftHoldTask):
     while a gripper geom touches it, for ``hold_steps`` = 10 consecutive control steps, and the
     constraint ``not_dropped`` holds throughout: the case never touches the table top or the
     floor (it must not be pushed off the stand). ``info`` reports ``is_success``, ``lift``,
-    ``lifted``, ``held``, ``hold_count``, ``constraint_ok``, ``not_dropped``.
+    ``lifted``, ``held``, ``held_steps``, ``constraint_ok``, ``not_dropped``.
 
     **Gripper strategies.** suction: seal on the top face and lift (``suction_top``);
     parallel jaw, three finger, dexterous: the plate is too thin to pinch from above and too wide
@@ -258,6 +79,10 @@ class FlatCase(LiftHoldTask):
     """
 
     name = "FlatCase"
+    # tabletop arms: not the SO-101: its jaw cannot do the side pinch (the 5 joints cannot hold
+    # the tcp horizontal), its cup seals but does not lift the case (0/20 each)
+    # (`bench/bench_expert_success.py --tasks FlatCase --platforms so101 --episodes 20`, tasks
+    # opened to so101 for the measurement)
     category = "flat"
     gripper_types = ("parallel_jaw", "three_finger", "suction", "dexterous")
     instruction_templates = (
@@ -289,7 +114,7 @@ class FlatCase(LiftHoldTask):
         top = layout.table_top_z + self.STAND_HEIGHT
         self.stand_top_z = top
         stand = spec.worldbody.add_body(name="stand", pos=[*self.STAND_CENTER, top - self.STAND_HEIGHT / 2])
-        add_static_box(stand, "stand_geom", (*self.STAND_HALF, self.STAND_HEIGHT / 2), (0, 0, 0))
+        add_static_box(stand, "stand_geom", (*self.STAND_HALF, self.STAND_HEIGHT / 2), (0, 0, 0), STAND_RGBA)
         add_free_geom(
             self,
             spec,
@@ -325,7 +150,7 @@ class FlatCase(LiftHoldTask):
         dx = float(rng.uniform(-0.02, 0.02))
         obj = self.objects["case"]
         set_box(model, obj, half, mass)
-        self.refresh_constants(model)
+        self.commit_model_edits(model)
         self.half_size, self.edge_side = half, side
         # the case's extent across y at this yaw
         ext_y = abs(half[0] * math.sin(yaw)) + abs(half[1] * math.cos(yaw))
@@ -333,7 +158,7 @@ class FlatCase(LiftHoldTask):
         obj.set_pose(data, (self.STAND_CENTER[0] + dx, y, self.stand_top_z + half[2] + 0.0005), yaw_quat(yaw))
 
     def constraint_parts(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, bool]:
-        return {"not_dropped": not touches(model, data, self.objects["case"].body_id, self.ground_geoms)}
+        return {"not_dropped": not body_touches(model, data, self.objects["case"].body_id, self.ground_geoms)}
 
     def environment_state(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """Case position (3), quaternion (4, wxyz), half sizes (3)."""
@@ -357,7 +182,7 @@ class FlatBall(LiftHoldTask):
     **Success rule.** The ball's centre rises ``success_height`` = 0.12 m above its rest height
     while a gripper geom touches it, for ``hold_steps`` = 10 consecutive control steps; constraint
     ``coasters_still``: no coaster is moved more than 3 cm (the grasp must not sweep the table).
-    ``info``: ``is_success``, ``lift``, ``lifted``, ``held``, ``hold_count``, ``constraint_ok``,
+    ``info``: ``is_success``, ``lift``, ``lifted``, ``held``, ``held_steps``, ``constraint_ok``,
     ``coasters_still``.
 
     **Gripper strategies.** parallel jaw: pinch at the equator (``pinch_equator``); three finger
@@ -370,6 +195,10 @@ class FlatBall(LiftHoldTask):
     """
 
     name = "FlatBall"
+    # tabletop arms: the SO-101 (its jaw, the Koch jaw, its soft fingers) lifts the ball: 20/20
+    # each (`bench/bench_expert_success.py --tasks FlatBall --platforms so101 --episodes 20`,
+    # tasks opened to so101 for the measurement)
+    tabletop_platforms = ("so101",)
     category = "flat"
     gripper_types = ("parallel_jaw", "three_finger", "soft", "dexterous")
     instruction_templates = (
@@ -445,7 +274,7 @@ class FlatBall(LiftHoldTask):
             c = self.objects[f"coaster{i}"]
             set_cylinder(model, c, cr, 0.002, 0.01)
             c.set_pose(data, (xy[0] + d * math.cos(a), xy[1] + d * math.sin(a), self.table_z + 0.0025))
-        self.refresh_constants(model)
+        self.commit_model_edits(model)
 
     def constraint_parts(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, bool]:
         moved = max(
@@ -481,7 +310,7 @@ class FlatCan(LiftHoldTask):
     **Success rule.** The can's centre rises ``success_height`` = 0.12 m above its rest height
     while a gripper geom touches it, for ``hold_steps`` = 10 consecutive steps; constraint
     ``stays_level``: the can's axis stays within 35 deg of horizontal (held by one end it would
-    swing down and slip). ``info``: ``is_success``, ``lift``, ``lifted``, ``held``, ``hold_count``,
+    swing down and slip). ``info``: ``is_success``, ``lift``, ``lifted``, ``held``, ``held_steps``,
     ``constraint_ok``, ``stays_level``.
 
     **Gripper strategies.** parallel jaw, three finger, soft: close across the diameter at the
@@ -492,6 +321,10 @@ class FlatCan(LiftHoldTask):
     """
 
     name = "FlatCan"
+    # tabletop arms: the SO-101 (its jaw, the Koch jaw, its soft fingers, its suction cup)
+    # lifts the can: 20/20 each (`bench/bench_expert_success.py --tasks FlatCan --platforms
+    # so101 --episodes 20`, tasks opened to so101 for the measurement)
+    tabletop_platforms = ("so101",)
     category = "flat"
     gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
     instruction_templates = (
@@ -552,7 +385,7 @@ class FlatCan(LiftHoldTask):
         # body z (the axis) horizontal along yaw: turn z onto x (about y), then yaw about z
         q_lie = np.array([math.cos(math.pi / 4), 0.0, math.sin(math.pi / 4), 0.0])
         can.set_pose(data, (*xy, self.table_z + r + 0.0005), quat_mul(yaw_quat(yaw), q_lie))
-        self.refresh_constants(model)
+        self.commit_model_edits(model)
 
     def constraint_parts(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, bool]:
         tilt = math.degrees(math.asin(min(1.0, abs(float(self.axis(data)[2])))))

@@ -9,7 +9,7 @@
 
 The rules track their constraint over the whole episode (from the end of the settling steps):
 ``info`` reports the running record (``max_tilt_deg``, ``rim_contact``, ``head_contact``,
-``max_grip_force``) next to the current values. See :class:`~miga_envs.tasks.constrained.LiftHoldTask`
+``max_grip_force``) next to the current values. See :class:`~miga_envs.tasks.base.LiftHoldTask`
 for the shared lift-and-hold part of the rule.
 """
 
@@ -21,13 +21,12 @@ import mujoco
 import numpy as np
 
 from miga_envs.registration import register_task
-from miga_envs.tasks.base import FreeObject, SceneLayout, box_inertia, set_box_half_size
-from miga_envs.tasks.constrained import (
-    LiftHoldTask,
-    add_dynamic_geom,
+from miga_envs.tasks.base import LiftHoldTask, SceneLayout, box_inertia, set_box_half_size
+from miga_envs.tasks.helpers import (
+    add_free_body,
+    add_object_geom,
     cylinder_inertia,
-    gripper_contact,
-    gripper_normal_force,
+    find_geom,
     rot2,
     set_body_inertia,
     set_cylinder_size,
@@ -37,20 +36,6 @@ from miga_envs.tasks.constrained import (
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX
 CYLINDER = mujoco.mjtGeom.mjGEOM_CYLINDER
-
-
-def _add_free_body(task, spec: mujoco.MjSpec, name: str, pos) -> mujoco.MjsBody:
-    body = spec.worldbody.add_body(name=name, pos=list(pos))
-    body.add_freejoint(name=f"{name}_joint")
-    task.objects[name] = FreeObject(name)
-    return body
-
-
-def _geom(model: mujoco.MjModel, name: str) -> int:
-    g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
-    if g < 0:
-        raise RuntimeError(f"geom {name!r} is not in the compiled model")
-    return g
 
 
 # --- UprightCup ---------------------------------------------------------------------------------
@@ -81,6 +66,10 @@ class UprightCup(LiftHoldTask):
     """
 
     name = "UprightCup"
+    # tabletop arms: not the SO-101: its soft fingers succeed (20/20) but its jaws' side pinch
+    # needs a horizontal tcp the 5 joints cannot hold (0/20) (`bench/bench_expert_success.py
+    # --tasks UprightCup --platforms so101 --episodes 20`, tasks opened to so101 for the
+    # measurement)
     category = "semantic"
     gripper_types = ("parallel_jaw", "three_finger", "soft")
     success_height = 0.10
@@ -102,9 +91,9 @@ class UprightCup(LiftHoldTask):
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.top_z = layout.table_top_z
         c = layout.workspace_center
-        body = _add_free_body(self, spec, "cup", (c[0], c[1], self.top_z))
-        add_dynamic_geom(body, "cup_body", CYLINDER, (0.03, 0.04), (0, 0, 0.04), 0.2, (0.2, 0.45, 0.8, 1.0))
-        add_dynamic_geom(
+        body = add_free_body(self, spec, "cup", (c[0], c[1], self.top_z))
+        add_object_geom(body, "cup_body", CYLINDER, (0.03, 0.04), (0, 0, 0.04), 0.2, (0.2, 0.45, 0.8, 1.0))
+        add_object_geom(
             body,
             "cup_rim",
             CYLINDER,
@@ -127,9 +116,9 @@ class UprightCup(LiftHoldTask):
 
     def bind(self, model: mujoco.MjModel, scene) -> None:
         super().bind(model, scene)
-        self.body_geom = _geom(model, "cup_body")
-        self.rim_geom = _geom(model, "cup_rim")
-        self.liquid_geom = _geom(model, "cup_liquid")
+        self.body_geom = find_geom(model, "cup_body")
+        self.rim_geom = find_geom(model, "cup_rim")
+        self.liquid_geom = find_geom(model, "cup_liquid")
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         xy = np.array([0.5 + rng.uniform(-0.04, 0.04), rng.uniform(-0.05, 0.05)])
@@ -162,23 +151,23 @@ class UprightCup(LiftHoldTask):
 
     def reset_trackers(self, model, data) -> None:
         self.max_tilt = tilt_deg(self.objects["cup"].quat(data))
-        self.rim_contact = gripper_contact(self.scene, data, [self.rim_geom])
+        self.rim_contact = self.contacts.touches_geoms(data, [self.rim_geom])
 
     def update_trackers(self, model, data) -> None:
         self.max_tilt = max(self.max_tilt, tilt_deg(self.objects["cup"].quat(data)))
-        self.rim_contact = self.rim_contact or gripper_contact(self.scene, data, [self.rim_geom])
+        self.rim_contact = self.rim_contact or self.contacts.touches_geoms(data, [self.rim_geom])
 
-    def held_parts(self, model, data) -> dict:
-        return {"held": gripper_contact(self.scene, data, [self.body_geom])}
+    def is_held(self, model, data) -> bool:
+        return self.contacts.touches_geoms(data, [self.body_geom])
 
-    def constraint_parts(self, model, data) -> dict:
-        upright = self.max_tilt <= self.tilt_limit_deg
+    def constraint_parts(self, model, data) -> dict[str, bool]:
+        return {"upright": bool(self.max_tilt <= self.tilt_limit_deg), "rim_untouched": not self.rim_contact}
+
+    def report_parts(self, model, data) -> dict:
         return {
-            "constraint_ok": bool(upright and not self.rim_contact),
             "tilt_deg": tilt_deg(self.objects["cup"].quat(data)),
             "max_tilt_deg": float(self.max_tilt),
             "tilt_limit_deg": float(self.tilt_limit_deg),
-            "upright": bool(upright),
             "rim_contact": bool(self.rim_contact),
         }
 
@@ -207,6 +196,10 @@ class ToolHandle(LiftHoldTask):
     """
 
     name = "ToolHandle"
+    # tabletop arms: the SO-101 (its jaw, the Koch jaw, its suction cup) lifts the tool by its
+    # handle: 20/20 each (`bench/bench_expert_success.py --tasks ToolHandle --platforms so101
+    # --episodes 20`, tasks opened to so101 for the measurement)
+    tabletop_platforms = ("so101",)
     category = "semantic"
     gripper_types = ("parallel_jaw", "three_finger", "suction")
     success_height = 0.10
@@ -228,18 +221,18 @@ class ToolHandle(LiftHoldTask):
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.top_z = layout.table_top_z
         c = layout.workspace_center
-        body = _add_free_body(self, spec, "tool", (c[0], c[1], self.top_z + 0.02))
-        add_dynamic_geom(
+        body = add_free_body(self, spec, "tool", (c[0], c[1], self.top_z + 0.02))
+        add_object_geom(
             body, "tool_handle", BOX, (0.09, 0.018, 0.012), (0, 0, 0), 0.08, (0.72, 0.52, 0.3, 1.0)
         )
-        add_dynamic_geom(
+        add_object_geom(
             body, "tool_head", BOX, (0.022, 0.045, 0.022), (0.112, 0, 0.01), 0.3, (0.35, 0.37, 0.4, 1.0)
         )
 
     def bind(self, model: mujoco.MjModel, scene) -> None:
         super().bind(model, scene)
-        self.handle_geom = _geom(model, "tool_handle")
-        self.head_geom = _geom(model, "tool_head")
+        self.handle_geom = find_geom(model, "tool_handle")
+        self.head_geom = find_geom(model, "tool_head")
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         xy = np.array([0.5 + rng.uniform(-0.04, 0.04), rng.uniform(-0.06, 0.06)])
@@ -265,16 +258,19 @@ class ToolHandle(LiftHoldTask):
         tool.set_pose(data, (*xy, self.top_z + handle[2] + 0.0005), yaw_quat(yaw))
 
     def reset_trackers(self, model, data) -> None:
-        self.head_contact = gripper_contact(self.scene, data, [self.head_geom])
+        self.head_contact = self.contacts.touches_geoms(data, [self.head_geom])
 
     def update_trackers(self, model, data) -> None:
-        self.head_contact = self.head_contact or gripper_contact(self.scene, data, [self.head_geom])
+        self.head_contact = self.head_contact or self.contacts.touches_geoms(data, [self.head_geom])
 
-    def held_parts(self, model, data) -> dict:
-        return {"held": gripper_contact(self.scene, data, [self.handle_geom])}
+    def is_held(self, model, data) -> bool:
+        return self.contacts.touches_geoms(data, [self.handle_geom])
 
-    def constraint_parts(self, model, data) -> dict:
-        return {"constraint_ok": not self.head_contact, "head_contact": bool(self.head_contact)}
+    def constraint_parts(self, model, data) -> dict[str, bool]:
+        return {"head_untouched": not self.head_contact}
+
+    def report_parts(self, model, data) -> dict:
+        return {"head_contact": bool(self.head_contact)}
 
 
 # --- FragileBox ---------------------------------------------------------------------------------
@@ -303,6 +299,9 @@ class FragileBox(LiftHoldTask):
     """
 
     name = "FragileBox"
+    # tabletop arms: not the SO-101: its soft fingers succeed (20/20) but its jaws do not keep
+    # the gentle grip through the lift (0/20) (`bench/bench_expert_success.py --tasks
+    # FragileBox --platforms so101 --episodes 20`, tasks opened to so101 for the measurement)
     category = "semantic"
     gripper_types = ("parallel_jaw", "three_finger", "soft")
     success_height = 0.10
@@ -362,7 +361,7 @@ class FragileBox(LiftHoldTask):
         d.set_pose(data, (*dxy, self.top_z + 0.0225 + 0.0005), yaw_quat(d_yaw))
 
     def grip_force(self, model, data) -> float:
-        return gripper_normal_force(self.scene, model, data, self.objects["fragile"].body_id)
+        return self.contacts.normal_force(data, self.objects["fragile"].body_id)
 
     def reset_trackers(self, model, data) -> None:
         self.max_force = self.grip_force(model, data)
@@ -370,12 +369,13 @@ class FragileBox(LiftHoldTask):
     def update_trackers(self, model, data) -> None:
         self.max_force = max(self.max_force, self.grip_force(model, data))
 
-    def constraint_parts(self, model, data) -> dict:
-        crushed = self.max_force > self.crush_force
+    def constraint_parts(self, model, data) -> dict[str, bool]:
+        return {"not_crushed": not self.max_force > self.crush_force}
+
+    def report_parts(self, model, data) -> dict:
         return {
-            "constraint_ok": not crushed,
             "grip_force": float(self.grip_force(model, data)),
             "max_grip_force": float(self.max_force),
             "crush_force": float(self.crush_force),
-            "crushed": bool(crushed),
+            "crushed": bool(self.max_force > self.crush_force),
         }

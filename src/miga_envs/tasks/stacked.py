@@ -12,7 +12,7 @@
   above; finger grippers cannot pinch the wide board from above, so they pinch its overhanging
   edge from the side, draw it away, then pick the box.
 
-Success rules follow :class:`miga_envs.tasks.flat.LiftHoldTask` (lifted by the task's height,
+Success rules follow :class:`miga_envs.tasks.base.LiftHoldTask` (lifted by the task's height,
 held, for ``hold_steps`` steps, the constraint holding throughout).
 """
 
@@ -23,16 +23,16 @@ import math
 import mujoco
 import numpy as np
 
+from miga_envs.contact import body_touches
 from miga_envs.registration import register_task
-from miga_envs.tasks.base import SceneLayout
-from miga_envs.tasks.flat import (
-    SOFT_SOLREF,
-    LiftHoldTask,
+from miga_envs.tasks.base import LiftHoldTask, SceneLayout
+from miga_envs.tasks.flat import SOFT_SOLREF
+from miga_envs.tasks.helpers import (
+    STAND_RGBA,
     add_free_geom,
     add_static_box,
     set_box,
     tilt_angle,
-    touches,
     yaw_quat,
 )
 
@@ -69,7 +69,7 @@ class StackTop(_StaysPut, LiftHoldTask):
     gripper geom touches it, for ``hold_steps`` = 10 consecutive steps; constraint
     ``rest_stays_put``: the middle and bottom boxes never move more than 1.5 cm from their rest
     positions nor tilt more than 10 deg. ``info``: ``is_success``, ``lift``, ``lifted``, ``held``,
-    ``hold_count``, ``constraint_ok``, ``rest_stays_put``.
+    ``held_steps``, ``constraint_ok``, ``rest_stays_put``.
 
     **Gripper strategies.** suction: seal on the top face (``suction_top``); parallel jaw, three
     finger, soft, dexterous: close across the target's narrow side high up, the fingertips
@@ -77,6 +77,10 @@ class StackTop(_StaysPut, LiftHoldTask):
     """
 
     name = "StackTop"
+    # tabletop arms: not the SO-101: its jaws succeed (20/20) but its soft fingers (the box
+    # slips in the lift) and its cup (it does not finish the descent onto the pyramid) do not (0/20 each)
+    # (`bench/bench_expert_success.py --tasks StackTop --platforms so101 --episodes 20`, tasks
+    # opened to so101 for the measurement)
     category = "stacked"
     gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
     instruction_templates = (
@@ -153,7 +157,7 @@ class StackTop(_StaysPut, LiftHoldTask):
         xy = xy + rng.uniform(-0.008, 0.008, 2)
         yt = float(rng.uniform(-1, 1) * math.radians(45))
         top.set_pose(data, (*xy, z + half[2] + 0.0015), yaw_quat(yt))
-        self.refresh_constants(model)
+        self.commit_model_edits(model)
 
     def constraint_parts(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, bool]:
         return {"rest_stays_put": self.stays_put(data, ("middle", "bottom"))}
@@ -184,7 +188,7 @@ class StackedBooks(_StaysPut, LiftHoldTask):
     a gripper geom touches it, for ``hold_steps`` = 10 consecutive steps; constraint
     ``rest_stays_put``: the two lower books never move more than 1.5 cm nor tilt more than 10 deg
     (a push that drags the stack, or a finger that knocks it, fails). ``info``: ``is_success``,
-    ``lift``, ``lifted``, ``held``, ``hold_count``, ``constraint_ok``, ``rest_stays_put``.
+    ``lift``, ``lifted``, ``held``, ``held_steps``, ``constraint_ok``, ``rest_stays_put``.
 
     **Gripper strategies.** suction: seal on the top face and lift (``suction_top``); parallel
     jaw, three finger, soft, dexterous: slide the top book over the stack's edge and pinch the
@@ -193,6 +197,10 @@ class StackedBooks(_StaysPut, LiftHoldTask):
     """
 
     name = "StackedBooks"
+    # tabletop arms: not the SO-101: the side pinch needs a horizontal tcp the 5 joints cannot
+    # hold, and its cup does not lift the book (0/20 with every SO-101 gripper)
+    # (`bench/bench_expert_success.py --tasks StackedBooks --platforms so101 --episodes 20`,
+    # tasks opened to so101 for the measurement)
     category = "stacked"
     gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
     instruction_templates = (
@@ -222,7 +230,7 @@ class StackedBooks(_StaysPut, LiftHoldTask):
         top = layout.table_top_z + self.STAND_HEIGHT
         self.stand_top_z = top
         stand = spec.worldbody.add_body(name="stand", pos=[*self.STAND_CENTER, top - self.STAND_HEIGHT / 2])
-        add_static_box(stand, "stand_geom", (*self.STAND_HALF, self.STAND_HEIGHT / 2), (0, 0, 0))
+        add_static_box(stand, "stand_geom", (*self.STAND_HALF, self.STAND_HEIGHT / 2), (0, 0, 0), STAND_RGBA)
         z = top
         for i in range(2):
             add_free_geom(
@@ -299,7 +307,7 @@ class StackedBooks(_StaysPut, LiftHoldTask):
         ext_y = abs(half[0] * math.sin(yaw)) + abs(half[1] * math.cos(yaw))
         y = self.stand_edge_y(side) - side * (inset + ext_y)
         book.set_pose(data, (self.STAND_CENTER[0] + dx, y, z + half[2] + 0.0005), yaw_quat(yaw))
-        self.refresh_constants(model)
+        self.commit_model_edits(model)
 
     def constraint_parts(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, bool]:
         return {"rest_stays_put": self.stays_put(data, ("lower0", "lower1"))}
@@ -330,7 +338,7 @@ class CoveredBox(LiftHoldTask):
     gripper geom touches it, for ``hold_steps`` = 10 consecutive steps, with the board not
     touching the box during those steps (``uncovered``); constraint ``box_stays_on_stand``: the
     box never touches the table or the floor (it must not be knocked off while the board is
-    removed). ``info``: ``is_success``, ``lift``, ``lifted``, ``held``, ``hold_count``,
+    removed). ``info``: ``is_success``, ``lift``, ``lifted``, ``held``, ``held_steps``,
     ``constraint_ok``, ``box_stays_on_stand``, ``uncovered``.
 
     **Gripper strategies.** suction: lift the board away from above by its centre, drop it
@@ -342,6 +350,9 @@ class CoveredBox(LiftHoldTask):
     """
 
     name = "CoveredBox"
+    # tabletop arms: not the SO-101: the board is never put aside (0/20 with every SO-101
+    # gripper) (`bench/bench_expert_success.py --tasks CoveredBox --platforms so101 --episodes
+    # 20`, tasks opened to so101 for the measurement)
     category = "stacked"
     gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
     instruction_templates = (
@@ -370,7 +381,7 @@ class CoveredBox(LiftHoldTask):
         self.stand_top_z = top
         self.table_z = layout.table_top_z
         stand = spec.worldbody.add_body(name="stand", pos=[*self.STAND_CENTER, top - self.STAND_HEIGHT / 2])
-        add_static_box(stand, "stand_geom", (*self.STAND_HALF, self.STAND_HEIGHT / 2), (0, 0, 0))
+        add_static_box(stand, "stand_geom", (*self.STAND_HALF, self.STAND_HEIGHT / 2), (0, 0, 0), STAND_RGBA)
         self.box_half = np.array([0.025, 0.025, 0.025])
         add_free_geom(
             self,
@@ -431,22 +442,19 @@ class CoveredBox(LiftHoldTask):
             (*bxy, self.stand_top_z + 2 * half[2] + self.BOARD_HALF[2] + 0.0015),
             yaw_quat(float(rng.uniform(-1, 1) * math.radians(10))),
         )
-        self.refresh_constants(model)
+        self.commit_model_edits(model)
 
     def constraint_parts(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, bool]:
         return {
-            "box_stays_on_stand": not touches(model, data, self.objects["box"].body_id, self.ground_geoms)
+            "box_stays_on_stand": not body_touches(
+                model, data, self.objects["box"].body_id, self.ground_geoms
+            )
         }
 
-    def evaluate(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict:
-        uncovered = not touches(model, data, self.objects["board"].body_id, self.objects["box"].geom_ids)
-        info = super().evaluate(model, data)
-        if not uncovered:  # a board still lying on the lifted box does not count
-            self._hold_count = 0
-            info["hold_count"] = 0
-            info["is_success"] = False
-        info["uncovered"] = bool(uncovered)
-        return info
+    def hold_conditions(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, bool]:
+        # a board still lying on the lifted box does not count
+        board, box = self.objects["board"], self.objects["box"]
+        return {"uncovered": not body_touches(model, data, board.body_id, box.geom_ids)}
 
     def environment_state(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """Pose (7) of the box and of the board, then the box's half sizes (3)."""
