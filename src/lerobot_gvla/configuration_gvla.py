@@ -244,6 +244,11 @@ class GVLAConfig(PreTrainedConfig):
     # training datasets' frames (those of an `init_from` source included), recorded at training
     # time. Evaluation warns about any other gripper. None: not recorded (an older checkpoint).
     trained_grippers: list[dict[str, str]] | None = None
+    # The training dataset's action / state layout: {"state": {...}, "action": {...}}, each with the
+    # layout name (miga_eef8 / miga_eef_delta7, joint_pos, native), the feature names and the
+    # dimension, recorded at training time (lerobot_gvla.layouts). A checkpoint runs only on data and
+    # robots of this layout. None: not recorded (an older checkpoint).
+    trained_layout: dict[str, dict[str, Any]] | None = None
 
     # --- adaptation -------------------------------------------------------------------------------------
     # Gripper instances to adapt to ("name", its type from the taxonomy or the dataset, or

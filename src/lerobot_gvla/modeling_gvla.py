@@ -44,6 +44,7 @@ from .gripper_tokenizer import (
     SoftPrompts,
     build_gripper_conditioner,
 )
+from .layouts import check_layout_fits, record_trained_layout
 from .moa import DualMoA, load_balance_loss
 from .model_card import gvla_model_card, random_weights_warning
 from .vocabulary import (
@@ -84,6 +85,7 @@ class GVLAPolicy(PreTrainedPolicy):
             dataset_meta = getattr(config, "_runtime_dataset_meta", None)
         config.validate_features()
         config.resolve_vocabulary(dataset_meta)
+        record_trained_layout(config, dataset_meta)
         from .dataset_streams import select_streams_for
 
         select_streams_for(config, dataset_meta)  # the dataset decodes only the streams read here
@@ -267,6 +269,7 @@ class GVLAPolicy(PreTrainedPolicy):
         if Path(pretrained_name_or_path).is_dir():
             check_checkpoint_files(config, Path(pretrained_name_or_path))
         check_checkpoint_fits(config, dataset_meta)
+        check_layout_fits(config, dataset_meta)
         stats = kwargs.get("dataset_stats")
         if stats is not None:
             from .processor_gvla import sanitize_stats

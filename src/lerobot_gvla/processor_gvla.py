@@ -46,6 +46,7 @@ from lerobot.utils.constants import OBS_STATE
 from miga_taxonomy import EPISODE_COLUMNS, GRIPPER_KEYS, GRIPPER_LEVELS
 
 from .configuration_gvla import TINY_TOKENIZER, GVLAConfig
+from .layouts import GVLALayoutCheckStep
 from .vocabulary import (
     DECLARED_VOCABULARY_KEY,
     GripperVocabularyError,
@@ -538,11 +539,13 @@ def make_gvla_pre_post_processors(
         padding_side="right",
         padding="max_length",
     )
-    # gripper_tokenizer=none reads no gripper: its pipeline is exactly pi0's / pi0.5's
+    # gripper_tokenizer=none reads no gripper: its pipeline is pi0's / pi0.5's (plus the layout check)
     gripper = [gripper_step] if config.uses_gripper_identity or language else []
+    layout_step = GVLALayoutCheckStep(trained_layout=config.trained_layout)
     if config.backbone == "pi05":
         input_steps: list[ProcessorStep] = [
             steps.rename_observations,
+            layout_step,  # a robot / env of another layout: a clear error, not the normalizer's shape error
             steps.add_batch_dim,
             relative_step,
             steps.normalize,  # before the state tokenizer, which discretizes the normalized state
@@ -554,6 +557,7 @@ def make_gvla_pre_post_processors(
     else:
         input_steps = [
             steps.rename_observations,
+            layout_step,
             steps.add_batch_dim,
             *gripper,
             Pi0NewLineProcessor(),

@@ -546,12 +546,24 @@ class MigaEnv(gym.Env):
                 obs["depth"] = {c: frames[c][1] for c in CAMERAS}
         return obs
 
+    def joint_pos_state(self) -> np.ndarray:
+        """The ``joint_pos`` layout's ``agent_pos`` (measured joints in degrees, then ``gripper.pos``),
+        whichever layout this env is driven in (``miga-generate --action_layout=joint_pos`` records it
+        while the experts drive ``eef_delta``)."""
+        q = np.degrees(self.data.qpos[self.arm.qpos_adr])
+        opening = getattr(self.gripper, "opening", None)
+        frac = opening(self.data) if opening is not None else (1.0 - self._gripper_command) / 2.0
+        return np.append(q, GRIPPER_POS_OPEN * frac).astype(np.float32)
+
+    def joint_pos_command(self) -> np.ndarray:
+        """The last control step's command in the ``joint_pos`` layout: the arm's servo targets
+        (degrees) and the commanded ``gripper.pos``, whichever layout drove the step."""
+        q = np.degrees(self.data.ctrl[self.arm.actuator_ids])
+        return np.append(q, GRIPPER_POS_OPEN * (1.0 - self._gripper_command) / 2.0).astype(np.float32)
+
     def _agent_pos(self) -> np.ndarray:
         if self.action_layout == "joint_pos":
-            q = np.degrees(self.data.qpos[self.arm.qpos_adr])
-            opening = getattr(self.gripper, "opening", None)
-            frac = opening(self.data) if opening is not None else (1.0 - self._gripper_command) / 2.0
-            return np.append(q, GRIPPER_POS_OPEN * frac).astype(np.float32)
+            return self.joint_pos_state()
         pos, mat = self.tcp_pose()
         gstate = np.asarray(self.gripper.state(self.data), dtype=np.float32).reshape(2)
         return np.concatenate([pos, mat_to_axis_angle(mat), gstate]).astype(np.float32)

@@ -35,10 +35,14 @@ from lerobot_gvla.miga.episodes import (
 )
 from lerobot_gvla.miga.metadata import MigaInfo, canonical_order, read_miga_info, write_miga_info
 from lerobot_gvla.miga.schema import (
+    ACTION_KEY,
     GRIPPER_KEYS,
     GRIPPER_LEVELS,
+    STATE_KEY,
     SUBSTEP_KEY,
+    LayoutMismatchError,
     MigaFormatError,
+    describe_layout,
     identity_features,
     index_keys,
 )
@@ -142,6 +146,37 @@ def _without_vocabularies(features: dict[str, dict]) -> dict[str, dict]:
     return {k: ({**ft, "names": None} if k in index_keys() else ft) for k, ft in features.items()}
 
 
+def check_layouts(sources: Sequence[Source], infos: Sequence[MigaInfo]) -> None:
+    """One action / state layout for all ``sources``, or one line naming each source's layout.
+
+    A LeRobot training run reads one dataset, whose ``observation.state`` / ``action`` have one
+    meaning per dimension; datasets of the MiGA eef layout, a joint-position layout (of one arm:
+    its joint names) or a native one do not mix. Reads ``meta/info.json`` only.
+    """
+    labels = []
+    for (_, root), info in zip(sources, infos, strict=True):
+        path = root / "meta" / "info.json"
+        feats = json.loads(path.read_text())["features"] if path.is_file() else {}
+        parts = []
+        for what, key, layout in (
+            ("state", STATE_KEY, info.state_layout),
+            ("action", ACTION_KEY, info.action_layout),
+        ):
+            ft = feats.get(key) or {}
+            shape = list(ft.get("shape") or [])
+            parts.append(f"{what} {describe_layout(layout, ft.get('names'), shape[0] if shape else None)}")
+        labels.append((str(root), "; ".join(parts)))
+    if len({label for _, label in labels}) > 1:
+        listed = ", ".join(f"{root} [{label}]" for root, label in labels)
+        raise LayoutMismatchError(
+            f"cannot merge datasets of different action / state layouts: {listed}; a training run reads one "
+            "dataset of one layout, so train on them separately (lerobot-train once per dataset, or "
+            "--policy.init_from=<checkpoint> to carry a trained model over) or convert them to one layout "
+            "first (e.g. simulated data of the recording's arm: miga-generate --action_layout=joint_pos "
+            "--platforms='[<arm>]')"
+        )
+
+
 def check_compatible(sources: Sequence[Source]) -> list[dict[str, Any]]:
     """LeRobot's aggregation preconditions, as clear errors naming the offending source.
 
@@ -206,6 +241,7 @@ def aggregate_miga(
         raise MigaFormatError(f"output folder {root} already exists; choose another one")
     clean_stale_staging(root, ("aggregate", "reconcile"))  # what a killed merge left
     infos = [read_miga_info(r) for _, r in srcs]
+    check_layouts(srcs, infos)
     check_compatible(srcs)
     merged, remaps = merge_infos(infos, taxonomy)
     ensure_writable_parent(root)

@@ -244,25 +244,43 @@ def _source_for(plan: GenerationPlan):
 def plan_layout(source, cells: list[Cell]) -> tuple[SourceLayout, dict[str, int]]:
     """One feature layout for the whole plan (LeRobot's aggregation needs identical features).
 
-    Cameras, image size and fps must agree across tasks; ``environment_state`` (object poses) has a
+    Cameras, image size, fps and the state / action names must agree across tasks (and platforms:
+    the joint-position layout names an arm's joints); ``environment_state`` (object poses) has a
     length per task, so it is zero-padded to the longest one and the valid length of each task is
     recorded in ``meta/miga.json`` (``environment_state_dims``).
     """
-    per_task: dict[str, SourceLayout] = {}
+    per_platform = getattr(source, "action_layout", "eef_delta") == "joint_pos"
+    probes: dict[str, SourceLayout] = {}
+    tasks: dict[str, str] = {}
     for cell in cells:  # the layout depends on the task (its objects), one cell per task is enough
-        if cell.task not in per_task:
-            per_task[cell.task] = source.layout(cell)
-    first_task, first = next(iter(per_task.items()))
-    for task, lay in per_task.items():
-        for attr in ("fps", "image_size", "cameras", "depth_cameras"):
+        key = f"{cell.task} on {cell.platform}" if per_platform else cell.task
+        if key not in probes:
+            probes[key] = source.layout(cell)
+            tasks[key] = cell.task
+    first_key, first = next(iter(probes.items()))
+    for key, lay in probes.items():
+        for attr in ("fps", "image_size", "cameras", "depth_cameras", "state_names", "action_names"):
             if getattr(lay, attr) != getattr(first, attr):
+                what = "platforms" if attr.endswith("_names") else "tasks"
                 raise MigaFormatError(
-                    f"tasks {first_task} and {task} differ in {attr} ({getattr(first, attr)} vs "
-                    f"{getattr(lay, attr)}); generate them into separate datasets"
+                    f"{first_key} and {key} differ in {attr} ({getattr(first, attr)} vs "
+                    f"{getattr(lay, attr)}); generate them into separate datasets (one dataset has one "
+                    f"layout: give fewer {what})"
                 )
-    dims = {t: int(lay.env_state_dim or 0) for t, lay in per_task.items()}
+    dims = {tasks[k]: int(lay.env_state_dim or 0) for k, lay in probes.items()}
     width = max(dims.values()) or None
-    return SourceLayout(first.fps, first.image_size, first.cameras, first.depth_cameras, width), dims
+    return (
+        SourceLayout(
+            first.fps,
+            first.image_size,
+            first.cameras,
+            first.depth_cameras,
+            width,
+            first.state_names,
+            first.action_names,
+        ),
+        dims,
+    )
 
 
 def _pad(values, width: int | None):
@@ -338,6 +356,8 @@ def write_shard(job: ShardJob, index: int) -> dict[str, Any]:
         streaming_encoding=plan.streaming_encoding,
         encoder_threads=1,
         staging=tmp,
+        state_names=layout.state_names,
+        action_names=layout.action_names,
     )
     frames = episodes = n_fail = 0
     opened: Cell | None = None

@@ -11,7 +11,7 @@ import numpy as np
 
 from lerobot_gvla.miga.episodes import read_episode_table, read_frame_columns
 from lerobot_gvla.miga.metadata import read_miga_info
-from lerobot_gvla.miga.schema import EPISODE_COLUMNS, SUBSTEP_KEY
+from lerobot_gvla.miga.schema import ACTION_KEY, EPISODE_COLUMNS, STATE_KEY, SUBSTEP_KEY, describe_layout
 
 
 def composition(root: str | os.PathLike) -> dict[str, Any]:
@@ -66,7 +66,19 @@ def composition(root: str | os.PathLike) -> dict[str, Any]:
         "tasks": sorted({t for _, t in cells}),
         "cameras": info.cameras,
         "depth_cameras": info.depth_cameras,
+        # the action / state layout (meta/miga.json) and the per-dimension names (the features')
+        "state_layout": info.state_layout,
+        "action_layout": info.action_layout,
+        "state_names": (lr_info["features"].get(STATE_KEY) or {}).get("names"),
+        "action_names": (lr_info["features"].get(ACTION_KEY) or {}).get("names"),
+        "state_dim": _dim(lr_info["features"].get(STATE_KEY)),
+        "action_dim": _dim(lr_info["features"].get(ACTION_KEY)),
     }
+
+
+def _dim(feature: dict | None) -> int | None:
+    shape = list((feature or {}).get("shape") or [])
+    return int(shape[0]) if len(shape) == 1 else None
 
 
 def _table(header: list[str], rows: list[list[Any]]) -> str:
@@ -88,6 +100,8 @@ def format_composition(c: dict[str, Any]) -> str:
         f"{c['episodes']} episodes, {c['frames']} frames at {c['fps']} fps = {c['duration_s'] / 60:.1f} min; "
         f"failures {c['failures']} ({100 * c['failures'] / max(c['episodes'], 1):.1f} %)",
         f"cameras: {', '.join(c['cameras']) or '-'}; depth: {', '.join(c['depth_cameras']) or '-'}",
+        f"state: {describe_layout(c['state_layout'], c['state_names'], c['state_dim'])}; "
+        f"action: {describe_layout(c['action_layout'], c['action_names'], c['action_dim'])}",
         "",
         "Episodes per gripper x task",
     ]

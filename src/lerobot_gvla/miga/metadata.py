@@ -91,7 +91,9 @@ class MigaInfo:
     platforms: dict[str, dict[str, Any]] = field(default_factory=dict)
     cameras: list[str] = field(default_factory=list)
     depth_cameras: list[str] = field(default_factory=list)
-    #: ``miga_eef8`` / ``miga_eef_delta7`` (the MiGA eef layouts) or ``native`` (a tagged recording's own)
+    #: ``miga_eef8`` / ``miga_eef_delta7`` (the MiGA eef layouts), ``joint_pos`` (LeRobot's
+    #: ``<joint>.pos`` layout; the names are those of the ``observation.state`` / ``action``
+    #: features) or ``native`` (a tagged recording's own)
     state_layout: str = STATE_LAYOUT
     action_layout: str = ACTION_LAYOUT
     #: task name -> valid length of ``observation.environment_state`` (zero-padded to the longest)

@@ -78,11 +78,22 @@ EPISODE_FIELD_TYPES = {
 }
 
 TASK_CATEGORIES = ("flat", "stacked", "constrained", "semantic", "other")
-#: ``miga.json`` ``state_layout`` / ``action_layout``: the MiGA eef layouts above, or ``native``
-#: (a tagged recording keeps its own state / action, e.g. joint space of another robot)
+#: ``miga.json`` ``state_layout`` / ``action_layout``: the MiGA eef layouts above; ``joint_pos``,
+#: LeRobot's joint-position layout (``<joint>.pos`` per arm joint, then ``gripper.pos``: the feature
+#: names of LeRobot's robot classes, what ``miga-generate --action_layout=joint_pos`` writes and what
+#: a tagged LeRobot recording of a joint-position arm has); or ``native`` (a tagged recording keeps
+#: its own state / action, e.g. unnamed or in another robot's units)
 STATE_LAYOUT = "miga_eef8"
 ACTION_LAYOUT = "miga_eef_delta7"
+JOINT_POS_LAYOUT = "joint_pos"
 NATIVE_LAYOUT = "native"
+#: the layouts each of ``state_layout`` / ``action_layout`` may name
+STATE_LAYOUTS = (STATE_LAYOUT, JOINT_POS_LAYOUT, NATIVE_LAYOUT)
+ACTION_LAYOUTS = (ACTION_LAYOUT, JOINT_POS_LAYOUT, NATIVE_LAYOUT)
+#: the simulator's ``action_layout`` values (``miga-generate --action_layout``) -> the dataset layouts
+ENV_LAYOUTS = {"eef_delta": (STATE_LAYOUT, ACTION_LAYOUT), "joint_pos": (JOINT_POS_LAYOUT, JOINT_POS_LAYOUT)}
+#: the name that ends every joint-position layout (LeRobot's gripper motor)
+GRIPPER_POS_NAME = "gripper.pos"
 ORIGINS = ("generated", "imported", "tagged")
 #: how a failure demonstration came about ("" for a success): the injected ``drop`` of the
 #: scripted / synthetic sources, the experts' own modes, or ``natural`` (failed by itself). Other
@@ -92,6 +103,10 @@ FAILURE_MODES = ("", "drop", "natural", "early_release", "missed_grasp", "wrong_
 
 class MigaFormatError(ValueError):
     """Input that does not fit the MiGA format (the message names the input and what is valid)."""
+
+
+class LayoutMismatchError(MigaFormatError):
+    """Data of one action / state layout meets data or a checkpoint of another."""
 
 
 def rgb_key(camera: str) -> str:
@@ -110,10 +125,15 @@ def miga_features(
     use_videos: bool = True,
     vocabulary: Mapping[str, Sequence[str]] | None = None,
     substep_vocabulary: Sequence[str] | None = None,
+    state_names: Sequence[str] | None = None,
+    action_names: Sequence[str] | None = None,
 ) -> dict[str, dict]:
     """The LeRobot ``features`` dict of a MiGA dataset.
 
     ``image_size`` is ``H`` or ``(H, W)``; ``None`` (with no cameras) records no images.
+    ``state_names`` / ``action_names``: the per-dimension names of ``observation.state`` /
+    ``action`` (their length is the dimension); ``None``: the MiGA eef layouts (8-D state, 7-D
+    eef-delta action). Each must be a layout of :func:`classify_layout` other than ``native``.
     Depth cameras follow LeRobot's native convention: key ``observation.images.<cam>_depth``,
     shape ``(H, W, 1)``, ``info.is_depth_map = True``; floats are metres.
     """
@@ -134,10 +154,18 @@ def miga_features(
                 "names": list(IMAGE_NAMES),
                 "info": {"is_depth_map": True},
             }
-    features[STATE_KEY] = {"dtype": "float32", "shape": (STATE_DIM,), "names": list(STATE_NAMES)}
+    state = list(STATE_NAMES if state_names is None else state_names)
+    action = list(ACTION_NAMES if action_names is None else action_names)
+    for key, names in ((STATE_KEY, state), (ACTION_KEY, action)):
+        if classify_layout(key, names, len(names)) == NATIVE_LAYOUT:
+            raise MigaFormatError(
+                f"{key} names {names} are neither the MiGA eef layout ({layout_names(key)}) nor a "
+                f"joint-position layout (distinct '<joint>.pos' names ending with {GRIPPER_POS_NAME!r})"
+            )
+    features[STATE_KEY] = {"dtype": "float32", "shape": (len(state),), "names": state}
     if env_state_dim:
         features[ENV_STATE_KEY] = {"dtype": "float32", "shape": (int(env_state_dim),), "names": None}
-    features[ACTION_KEY] = {"dtype": "float32", "shape": (ACTION_DIM,), "names": list(ACTION_NAMES)}
+    features[ACTION_KEY] = {"dtype": "float32", "shape": (len(action),), "names": action}
     features.update(identity_features(vocabulary, substep_vocabulary))
     return features
 
@@ -209,3 +237,54 @@ def check_format_version(version: object, where: str = MIGA_INFO_PATH) -> None:
             f"{where}: format_version {version!r} is not supported by this version of lerobot_gvla "
             f"(supported: {SUPPORTED_FORMAT_MAJOR}.x)"
         )
+
+
+# --- action / state layouts ----------------------------------------------------------------------
+def layout_names(key: str) -> list[str]:
+    """The names of the MiGA eef layout of ``key`` (``observation.state`` or ``action``)."""
+    return list(STATE_NAMES if key == STATE_KEY else ACTION_NAMES)
+
+
+def is_joint_pos_names(names: object) -> bool:
+    """Whether ``names`` is a joint-position layout: distinct ``<joint>.pos`` names, ``gripper.pos`` last."""
+    return (
+        isinstance(names, list | tuple)
+        and len(names) >= 2
+        and all(isinstance(n, str) and n.endswith(".pos") and len(n) > 4 for n in names)
+        and names[-1] == GRIPPER_POS_NAME
+        and len(set(names)) == len(names)
+    )
+
+
+def classify_layout(key: str, names: object, dim: int | None) -> str:
+    """The layout a ``key`` feature (``observation.state`` / ``action``) of ``dim`` values named
+    ``names`` is in: the MiGA eef layout (its exact names, or unnamed with its dimension, as older
+    tagged recordings are), ``joint_pos`` (see :func:`is_joint_pos_names`), else ``native``."""
+    eef = STATE_LAYOUT if key == STATE_KEY else ACTION_LAYOUT
+    eef_names = layout_names(key)
+    if dim == len(eef_names) and (names is None or list(names) == eef_names):
+        return eef
+    if is_joint_pos_names(names) and dim == len(names):  # type: ignore[arg-type]
+        return JOINT_POS_LAYOUT
+    return NATIVE_LAYOUT
+
+
+def features_layouts(features: Mapping[str, Mapping]) -> tuple[str, str]:
+    """``(state layout, action layout)`` of a LeRobot ``features`` dict (see :func:`classify_layout`)."""
+    out = []
+    for key in (STATE_KEY, ACTION_KEY):
+        ft = features.get(key) or {}
+        shape = list(ft.get("shape") or [])
+        ok = "float" in str(ft.get("dtype")) and len(shape) == 1
+        out.append(classify_layout(key, ft.get("names"), int(shape[0])) if ok else NATIVE_LAYOUT)
+    return out[0], out[1]
+
+
+def describe_layout(layout: str, names: Sequence[str] | None, dim: int | None = None) -> str:
+    """One phrase naming a layout for error messages: ``joint_pos (6-D: shoulder_pan.pos, ...)``."""
+    dim = len(names) if dim is None and names is not None else dim
+    shown = ""
+    if names is not None and layout != STATE_LAYOUT and layout != ACTION_LAYOUT:
+        listed = list(names)
+        shown = ": " + ", ".join(listed[:8]) + (", ..." if len(listed) > 8 else "")
+    return f"{layout} ({dim}-D{shown})" if dim is not None else layout

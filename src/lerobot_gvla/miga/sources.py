@@ -10,6 +10,14 @@ A source opens one *cell* (task x platform x gripper) at a time and plays episod
   the same observation layout (RGB, depth in metres, 8-D state, 7-D action, sub-steps), used by
   the tests and benchmarks of the writer, resume, sharding and aggregation.
 
+Action / state layout (``action_layout``, the simulator's own option): ``eef_delta`` (default) records
+the 8-D eef state and the 7-D eef-delta action the experts play; ``joint_pos`` (expert and scripted
+sources) records LeRobot's joint-position layout of the arm instead, named as the env's
+``action_names`` / ``state_names`` in that layout: the state is the measured joints (degrees) and
+``gripper.pos``, the action the servo targets each control step commanded (degrees) and the commanded
+``gripper.pos``, i.e. what a LeRobot recording of the arm holds (the experts still drive the
+``eef_delta`` layout; the env reports both).
+
 Failure demonstrations: an episode drawn as a failure uses one of the experts' own failure modes
 (``make_expert(..., failure="early_release" | "missed_grasp" | ...)``, ``--failure_modes``); where
 none applies (and for the scripted and synthetic sources) it gets an injected ``drop`` (the gripper
@@ -101,10 +109,15 @@ class SourceLayout:
     cameras: tuple[str, ...]
     depth_cameras: tuple[str, ...]
     env_state_dim: int | None
+    #: names of ``observation.state`` / ``action`` (``None``: the MiGA eef layouts)
+    state_names: tuple[str, ...] | None = None
+    action_names: tuple[str, ...] | None = None
 
 
 class EpisodeSource(abc.ABC):
     name = "abstract"
+    #: the simulator's action / state layout the episodes are recorded in (``ACTION_LAYOUTS``)
+    action_layout = "eef_delta"
 
     @abc.abstractmethod
     def layout(self, cell: Cell) -> SourceLayout: ...
@@ -187,7 +200,14 @@ class SyntheticSource(EpisodeSource):
         fps: int = 10,
         episode_length: tuple[int, int] = (12, 20),
         env_state: bool = True,
+        action_layout: str = "eef_delta",
     ) -> None:
+        _check_action_layout(action_layout)
+        if action_layout != "eef_delta":
+            raise MigaFormatError(
+                f"--source=synthetic records the eef_delta layout only, not --action_layout={action_layout}; "
+                "use --source=expert or --source=scripted (the simulator) for the joint_pos layout"
+            )
         self.image_size = image_size
         self.render = render
         self.depth = depth and render
@@ -324,9 +344,17 @@ class ExpertSource(EpisodeSource):
         env_kwargs: dict[str, Any] | None = None,
         expert: str = "miga",
         failure_modes: tuple[str, ...] | list[str] = ("early_release", "missed_grasp"),
+        action_layout: str = "eef_delta",
     ) -> None:
         if expert not in ("miga", "scripted"):
             raise MigaFormatError(f"unknown expert {expert!r}; valid: miga (miga_envs.make_expert), scripted")
+        _check_action_layout(action_layout)
+        if "action_layout" in (env_kwargs or {}):
+            raise MigaFormatError(
+                "give the layout as action_layout (--action_layout), not in env_kwargs: the experts drive "
+                "the eef_delta layout and the source records the one asked for"
+            )
+        self.action_layout = action_layout
         self.expert = expert
         self.failure_modes = tuple(failure_modes)
         self.image_size = image_size
@@ -390,13 +418,15 @@ class ExpertSource(EpisodeSource):
             return f"task {cell.task} does not support gripper type {gtype} (supports {', '.join(supported)})"
         return None
 
-    def _make(self, cell: Cell):
+    def _make(self, cell: Cell, action_layout: str | None = None):
         import gymnasium as gym
 
         self._envs()  # registers the ids
         tasks = self._tasks()
         env_id = tasks[cell.task].get("gym_id") or tasks[cell.task].get("id") or f"miga/{cell.task}-v0"
         kwargs = {"platform": cell.platform, "gripper": cell.gripper, **self.env_kwargs}
+        if action_layout is not None:  # the layout probe (the experts drive eef_delta)
+            kwargs["action_layout"] = action_layout
         if self.render:
             kwargs.update(image_size=self.image_size, obs_type="rgbd" if self.depth else "rgb")
         else:
@@ -405,8 +435,9 @@ class ExpertSource(EpisodeSource):
 
     def layout(self, cell: Cell) -> SourceLayout:
         if cell.key not in self._layouts:
+            joint = self.action_layout == "joint_pos"
             try:
-                env = self._make(cell)
+                env = self._make(cell, self.action_layout if joint else None)
             except Exception as err:
                 raise MigaFormatError(
                     f"cannot build the environment of task {cell.task} with platform {cell.platform} and "
@@ -419,9 +450,13 @@ class ExpertSource(EpisodeSource):
                 dcams = tuple(sorted(obs.get("depth", {}))) if self.depth else ()
                 env_state = obs.get("environment_state")
                 dim = int(np.asarray(env_state).size) if env_state is not None else None
+                u = env.unwrapped
+                names = (tuple(u.state_names), tuple(u.action_names)) if joint else (None, None)
             finally:
                 env.close()
-            self._layouts[cell.key] = SourceLayout(fps, self.image_size if cams else None, cams, dcams, dim)
+            self._layouts[cell.key] = SourceLayout(
+                fps, self.image_size if cams else None, cams, dcams, dim, names[0], names[1]
+            )
         return self._layouts[cell.key]
 
     def open(self, cell: Cell) -> None:
@@ -490,6 +525,8 @@ class _ExpertEpisode(Episode):
         success_steps = 0
         info = self.info
         self.failure_mode = ""
+        joint = src.action_layout == "joint_pos"
+        u = env.unwrapped
         for _ in range(int(limit)):
             action = np.asarray(self.expert.act(obs), dtype=np.float32)
             substep = str(self.expert.substep)
@@ -499,7 +536,7 @@ class _ExpertEpisode(Episode):
                     substep = INJECTED_DROP
                     self.failure_mode = "drop"
             frame = Frame(
-                state=np.asarray(obs["agent_pos"], dtype=np.float32),
+                state=u.joint_pos_state() if joint else np.asarray(obs["agent_pos"], dtype=np.float32),
                 action=action,
                 substep=substep,
                 images={k: np.asarray(v) for k, v in obs.get("pixels", {}).items()} if src.render else {},
@@ -510,8 +547,13 @@ class _ExpertEpisode(Episode):
                     else None
                 ),
             )
-            yield frame
-            obs, _, terminated, truncated, info = env.step(action)
+            if joint:  # the joint targets this step commands are known once it ran
+                obs, _, terminated, truncated, info = env.step(action)
+                frame.action = u.joint_pos_command()
+                yield frame
+            else:
+                yield frame
+                obs, _, terminated, truncated, info = env.step(action)
             if info.get("is_success"):
                 success_steps += 1
             if terminated or truncated or getattr(self.expert, "done", False):
@@ -585,6 +627,16 @@ def _type_of(instance: str) -> str:
     from miga_taxonomy import default_taxonomy
 
     return default_taxonomy().type_of(instance)
+
+
+def _check_action_layout(action_layout: str) -> None:
+    from lerobot_gvla.miga.schema import ENV_LAYOUTS
+
+    if action_layout not in ENV_LAYOUTS:
+        raise MigaFormatError(
+            f"unknown --action_layout {action_layout!r}; valid: {', '.join(ENV_LAYOUTS)} "
+            "(the simulator's action / state layouts)"
+        )
 
 
 def make_source(name: str, **options: Any) -> EpisodeSource:

@@ -38,23 +38,17 @@ from lerobot_gvla.miga.episodes import (
 )
 from lerobot_gvla.miga.metadata import MigaInfo, read_miga_info, write_miga_info
 from lerobot_gvla.miga.schema import (
-    ACTION_DIM,
-    ACTION_KEY,
-    ACTION_LAYOUT,
     DEPTH_SUFFIX,
     EPISODE_COLUMNS,
     GRIPPER_KEYS,
     IMAGE_KEY_PREFIX,
     MIGA_INFO_PATH,
-    NATIVE_LAYOUT,
     REPAIR_COMMAND,
-    STATE_DIM,
-    STATE_KEY,
-    STATE_LAYOUT,
     SUBSTEP_KEY,
     TASK_CATEGORIES,
     UNSEGMENTED,
     MigaFormatError,
+    features_layouts,
     identity_features,
 )
 from lerobot_gvla.miga.swap import (  # READY, SWAPPED: re-exported for callers of this module
@@ -109,12 +103,9 @@ def layout_from_features(features: dict[str, dict]) -> tuple[list[str], list[str
     depth = [c[: -len(DEPTH_SUFFIX)] if c.endswith(DEPTH_SUFFIX) else c for c in cams if c not in rgb]
     depth = [c for c in depth if IMAGE_KEY_PREFIX + c + DEPTH_SUFFIX in features]
 
-    def _is(key: str, dim: int) -> bool:
-        ft = features.get(key) or {}
-        return ft.get("dtype") == "float32" and list(ft.get("shape", [])) == [dim]
-
-    state = STATE_LAYOUT if _is(STATE_KEY, STATE_DIM) else NATIVE_LAYOUT
-    action = ACTION_LAYOUT if _is(ACTION_KEY, ACTION_DIM) else NATIVE_LAYOUT
+    # the MiGA eef layouts (their names, or unnamed with their dims), LeRobot's joint-position
+    # layout (`<joint>.pos` names, e.g. an SO-101 recording), else native
+    state, action = features_layouts(features)
     return rgb, depth, state, action
 
 

@@ -51,12 +51,15 @@ from lerobot_gvla.miga.schema import (
     ACTION_DIM,
     ACTION_KEY,
     ACTION_LAYOUT,
+    ACTION_LAYOUTS,
     ENV_STATE_KEY,
     EPISODE_COLUMNS,
     EPISODE_FIELD_TYPES,
     FAILURE_MODES,
     GRIPPER_KEYS,
     GRIPPER_LEVELS,
+    GRIPPER_POS_NAME,
+    JOINT_POS_LAYOUT,
     MIGA_INFO_PATH,
     NATIVE_LAYOUT,
     ORIGINS,
@@ -64,11 +67,14 @@ from lerobot_gvla.miga.schema import (
     STATE_DIM,
     STATE_KEY,
     STATE_LAYOUT,
+    STATE_LAYOUTS,
     SUBSTEP_KEY,
     TASK_CATEGORIES,
     MigaFormatError,
     check_format_version,
     depth_key,
+    is_joint_pos_names,
+    layout_names,
     rgb_key,
 )
 from miga_taxonomy import DESCRIPTOR_FIELDS, Taxonomy, default_taxonomy
@@ -263,9 +269,9 @@ def _check_episodes_table(root: Path, info: dict, rep: _Report) -> list[dict] | 
 
 def _check_features(features: dict, miga: dict | None, rep: _Report) -> None:
     where = "meta/info.json features"
-    native = {
-        STATE_KEY: (miga or {}).get("state_layout") == NATIVE_LAYOUT,
-        ACTION_KEY: (miga or {}).get("action_layout") == NATIVE_LAYOUT,
+    declared = {
+        STATE_KEY: (miga or {}).get("state_layout", STATE_LAYOUT),
+        ACTION_KEY: (miga or {}).get("action_layout", ACTION_LAYOUT),
     }
     expected = {
         STATE_KEY: ("float32", [STATE_DIM]),
@@ -277,13 +283,22 @@ def _check_features(features: dict, miga: dict | None, rep: _Report) -> None:
         if ft is None:
             rep.add(where, f"missing feature {key!r} ({dtype} {tuple(shape)})")
             continue
-        if native.get(key):  # a tagged recording's own state / action: any float vector
+        if declared.get(key) in (NATIVE_LAYOUT, JOINT_POS_LAYOUT):  # any float vector
             if "float" not in str(ft.get("dtype")) or len(ft.get("shape", [])) != 1:
                 rep.add(
                     where,
                     f"feature {key!r} is {ft.get('dtype')} {tuple(ft.get('shape', []))}, expected a float vector",
                 )
+            elif declared[key] == JOINT_POS_LAYOUT:
+                _check_joint_pos_names(key, ft, rep, where)
             continue
+        if key in declared and ft.get("names") is not None and list(ft["names"]) != layout_names(key):
+            rep.add(
+                where,
+                f"feature {key!r} has names {ft['names']}, not those of its layout {declared[key]} "
+                f"({layout_names(key)}); a joint-position dataset declares {JOINT_POS_LAYOUT!r} in "
+                f"{MIGA_INFO_PATH}, another one {NATIVE_LAYOUT!r}",
+            )
         if ft.get("dtype") != dtype or list(ft.get("shape", [])) != shape:
             rep.add(
                 where,
@@ -323,6 +338,18 @@ def _check_features(features: dict, miga: dict | None, rep: _Report) -> None:
             )
 
 
+def _check_joint_pos_names(key: str, ft: dict, rep: _Report, where: str) -> None:
+    """A ``joint_pos`` feature: one ``<joint>.pos`` name per value, ``gripper.pos`` last."""
+    names, dim = ft.get("names"), int(next(iter(ft.get("shape", [0]))))
+    if not is_joint_pos_names(names) or len(names) != dim:
+        rep.add(
+            where,
+            f"feature {key!r} is declared {JOINT_POS_LAYOUT!r} in {MIGA_INFO_PATH} but its names {names!r} "
+            f"are not {dim} distinct '<joint>.pos' names ending with {GRIPPER_POS_NAME!r} (LeRobot's "
+            f"joint-position layout); declare {NATIVE_LAYOUT!r} for another layout",
+        )
+
+
 def _unique_names(names: Any, where: str, what: str, rep: _Report) -> list[str]:
     if not isinstance(names, list) or not all(isinstance(n, str) and n for n in names):
         rep.add(where, f"{what} must be a list of non-empty strings, got {names!r}")
@@ -358,10 +385,7 @@ def _check_miga_info(miga: dict, record: dict[str, Any], taxonomy: Taxonomy, rep
                 f"its cached {name} {ours!r} differs from the features' names {theirs!r} (the vocabularies "
                 f"of record); rebuild it with `{REPAIR_COMMAND}`",
             )
-    for name, allowed in (
-        ("state_layout", (STATE_LAYOUT, NATIVE_LAYOUT)),
-        ("action_layout", (ACTION_LAYOUT, NATIVE_LAYOUT)),
-    ):
+    for name, allowed in (("state_layout", STATE_LAYOUTS), ("action_layout", ACTION_LAYOUTS)):
         if miga.get(name, allowed[0]) not in allowed:
             rep.add(where, f"{name} is {miga.get(name)!r}, expected one of {allowed}")
     fields = miga.get("descriptor_fields")

@@ -30,19 +30,18 @@ import numpy as np
 
 from lerobot_gvla.miga.metadata import MigaInfo, write_miga_info
 from lerobot_gvla.miga.schema import (
-    ACTION_DIM,
     ACTION_KEY,
     DEFAULT_CAMERAS,
     ENV_STATE_KEY,
     GRIPPER_KEYS,
     GRIPPER_LEVELS,
     ORIGINS,
-    STATE_DIM,
     STATE_KEY,
     SUBSTEP_KEY,
     TASK_CATEGORIES,
     MigaFormatError,
     depth_key,
+    features_layouts,
     miga_features,
     rgb_key,
 )
@@ -565,6 +564,8 @@ class MigaDatasetWriter:
         streaming_encoding: bool | None = None,
         streaming_encoder: str = "miga",
         staging: str | os.PathLike | None = None,
+        state_names: Sequence[str] | None = None,
+        action_names: Sequence[str] | None = None,
     ) -> None:
         self.root = Path(root)
         if self.root.exists():
@@ -592,7 +593,12 @@ class MigaDatasetWriter:
             use_videos,
             vocabulary=self.info.vocabulary,
             substep_vocabulary=self.info.substep_vocabulary,
+            state_names=state_names,
+            action_names=action_names,
         )
+        self.state_dim = int(self.features[STATE_KEY]["shape"][0])
+        self.action_dim = int(self.features[ACTION_KEY]["shape"][0])
+        self.info.state_layout, self.info.action_layout = features_layouts(self.features)
         self.info.cameras = list(self.cameras)
         self.info.depth_cameras = list(self.depth_cameras)
         if self.depth_cameras and image_size is not None and min(np.atleast_1d(image_size)) < 48:
@@ -724,8 +730,8 @@ class MigaDatasetWriter:
                 raise MigaFormatError(f"frame is missing depth of camera {cam!r}; got {sorted(depth)}")
             d = np.asarray(depth[cam], dtype=np.float32)
             frame[depth_key(cam)] = d[..., None] if d.ndim == 2 else d
-        frame[STATE_KEY] = _vector(state, STATE_DIM, "state")
-        frame[ACTION_KEY] = _vector(action, ACTION_DIM, "action")
+        frame[STATE_KEY] = _vector(state, self.state_dim, "state")
+        frame[ACTION_KEY] = _vector(action, self.action_dim, "action")
         if self.env_state_dim:
             if environment_state is None:
                 raise MigaFormatError("frame is missing environment_state (the dataset records it)")

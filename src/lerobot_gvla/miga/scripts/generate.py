@@ -6,6 +6,9 @@ Example (one machine, two worker processes)::
         --platforms='[franka_panda,ur10]' --grippers='[franka_hand,robotiq_2f85]' \\
         --episodes_per_cell=50 --num_workers=2
 
+``--action_layout=joint_pos`` records LeRobot's joint-position layout of one arm (e.g.
+``--platforms='[so101]'``: the ``so101_follower`` feature names) instead of the eef layout.
+
 The plan runs as datatrove tasks, one per shard: ``--executor=local`` (default, ``--num_workers``
 processes), ``--executor=slurm`` (a job array: ``--partition``, ``--time``, ``--cpus_per_task``,
 ``--mem``, ``--sbatch_args``) or ``--executor=ray`` (``--ray_address``). Interrupted, the same
@@ -45,6 +48,10 @@ class GenerateConfig:
     # render cameras (false: state-only episodes, as obs_type=state)
     render: bool = True
     depth: bool = True
+    # action / state layout recorded: eef_delta (8-D eef state, 7-D eef-delta action) or joint_pos
+    # (LeRobot's <joint>.pos layout of the arm: measured joints and servo targets in degrees, then
+    # gripper.pos 0..100; one platform per dataset; expert and scripted sources)
+    action_layout: str = "eef_delta"
     # expert action noise
     noise: float = 0.0
     # failure modes of the miga_envs experts used for failure demonstrations (first that applies)
@@ -144,6 +151,8 @@ def _body(cfg: GenerateConfig) -> int:
         }
         if cfg.source == "expert":
             options["failure_modes"] = list(cfg.failure_modes)
+    if cfg.action_layout != "eef_delta":  # the default leaves the plan (and its digest) as it was
+        options["action_layout"] = cfg.action_layout
     plan = GenerationPlan(
         repo_id=cfg.repo_id,
         tasks=list(cfg.tasks),
