@@ -1,0 +1,671 @@
+"""What every experiment driver shares: scale presets, resumable steps, the project's commands, tables.
+
+* **Scales** (``configs/scales.json``): ``smoke`` (seconds per step, a wiring check), ``mini`` (this
+  2-core CPU machine: tiny backbone, one task, two grippers, 64 px), ``full`` (the paper's setting on
+  a GPU: pi0.5 / pi0 at full size from a pretrained backbone, every benchmark task and gripper). An
+  experiment's ``configs/<name>.json`` adds or overrides keys per scale.
+* **Steps** (:class:`Runner`): each call of ``miga-generate`` / ``lerobot-train`` /
+  ``miga-benchmark`` / ``gvla-analyze`` is one step whose output folder is named by a hash of its
+  command line (``<store>/<kind>/<hash>``), so two experiments that need the same training run share
+  it. A finished step leaves ``<hash>.done.json`` (the command, wall time) and ``<hash>.log``; a
+  re-run skips it. An interrupted training resumes from its last checkpoint
+  (``--resume=true``); an interrupted generation resumes its unfinished shards; an interrupted
+  evaluation or analysis starts over.
+* **Tables** (:func:`write_table`): JSON + Markdown + PNG; success rates carry their pooled counts
+  and 95 % Wilson intervals, metrics their mean and standard deviation over training seeds.
+
+Seeds: ``--seeds`` are the *training* seeds (``lerobot-train --seed``, the network's init and batch
+order). Evaluation always uses the benchmark protocol's episode seeds (``miga-benchmark``, start
+seed ``--eval_seed``, reset seeds ``>= 2**31``), which no demonstration of ``miga-generate`` uses
+and which nothing here tunes on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+EXPERIMENTS_DIR = Path(__file__).resolve().parent
+CONFIG_DIR = EXPERIMENTS_DIR / "configs"
+SCALES = ("smoke", "mini", "full")
+BIN = Path(sys.executable).parent
+CHECKPOINT = Path("checkpoints") / "last" / "pretrained_model"
+DEFAULT_REPO_ID = "local/miga_exp"
+
+
+class ExperimentError(RuntimeError):
+    """A driver's input is invalid or one of its steps failed (the message names which and why)."""
+
+
+# --- configuration -----------------------------------------------------------------------------------
+
+
+def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def load_config(experiment: str, scale: str) -> dict[str, Any]:
+    """The shared preset of ``scale`` merged with ``configs/<experiment>.json``'s section for it."""
+    if scale not in SCALES:
+        raise ExperimentError(f"--scale={scale!r} is not a scale; valid: {', '.join(SCALES)}")
+    shared = json.loads((CONFIG_DIR / "scales.json").read_text())
+    own = json.loads((CONFIG_DIR / f"{experiment}.json").read_text())
+    cfg = _merge(shared["scales"][scale], own.get("scales", {}).get(scale, {}))
+    cfg["scale"] = scale
+    cfg["experiment"] = experiment
+    cfg["description"] = own.get("description", "")
+    return cfg
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"0,1,2"`` or ``"0-2"`` -> ``[0, 1, 2]`` (non-negative, distinct)."""
+    try:
+        if "-" in text and "," not in text:
+            lo, hi = (int(x) for x in text.split("-"))
+            seeds = list(range(lo, hi + 1))
+        else:
+            seeds = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ExperimentError(
+            f"--seeds={text!r}: give comma-separated integers (0,1,2) or a range (0-2)"
+        ) from None
+    if not seeds or any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
+        raise ExperimentError(f"--seeds={text!r}: need at least one distinct non-negative training seed")
+    return seeds
+
+
+def arg_parser(experiment: str, doc: str) -> argparse.ArgumentParser:
+    """The flags every driver takes."""
+    p = argparse.ArgumentParser(prog=f"python -m experiments.{experiment}", description=doc)
+    p.add_argument("--scale", default="mini", help=f"one of {', '.join(SCALES)} (default: mini)")
+    p.add_argument("--seeds", default=None, help="training seeds, e.g. 0,1,2 (default: the scale's)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="tables go here (default: outputs/experiments/<scale>/<experiment>)",
+    )
+    p.add_argument(
+        "--store",
+        type=Path,
+        default=None,
+        help="step outputs (datasets, checkpoints, evaluations), shared by the experiments "
+        "(default: outputs/experiments/<scale>/store)",
+    )
+    p.add_argument(
+        "--dataset",
+        type=Path,
+        default=None,
+        help="an existing MiGA training dataset folder (skips its generation)",
+    )
+    p.add_argument(
+        "--dataset_repo_id", default=DEFAULT_REPO_ID, help="repo id of --dataset / --heldout_dataset"
+    )
+    p.add_argument(
+        "--heldout_dataset", type=Path, default=None, help="an existing held-out split for PE / CAPD / probes"
+    )
+    p.add_argument("--device", default=None, help="cpu / cuda (default: the scale's)")
+    p.add_argument(
+        "--pretrained_pi05", default=None, help="hub id or folder of a pi0.5 checkpoint (full scale)"
+    )
+    p.add_argument("--pretrained_pi0", default=None, help="hub id or folder of a pi0 checkpoint (full scale)")
+    p.add_argument(
+        "--eval_seed",
+        type=int,
+        default=1000,
+        help="miga-benchmark's start seed (protocol seeds follow from it)",
+    )
+    p.add_argument("--dry_run", action="store_true", help="print the steps that would run, run nothing")
+    return p
+
+
+def setup(experiment: str, args: argparse.Namespace) -> tuple[dict[str, Any], Runner, list[int]]:
+    """The config, the runner and the training seeds of a parsed command line (input checked first)."""
+    cfg = load_config(experiment, args.scale)
+    seeds = parse_seeds(args.seeds) if args.seeds is not None else list(cfg["seeds"])
+    if args.device:
+        cfg["device"] = args.device
+    for backbone, value in (("pi05", args.pretrained_pi05), ("pi0", args.pretrained_pi0)):
+        if value:
+            cfg.setdefault("pretrained_backbone", {})[backbone] = value
+    for flag, path in (("--dataset", args.dataset), ("--heldout_dataset", args.heldout_dataset)):
+        if path is not None and not (Path(path) / "meta" / "info.json").is_file():
+            raise ExperimentError(f"{flag}={path}: not a LeRobot dataset folder (no meta/info.json)")
+    root = Path("outputs") / "experiments" / args.scale
+    out = Path(args.out or root / experiment).resolve()
+    store = Path(args.store or root / "store").resolve()
+    cfg["eval_seed"] = args.eval_seed
+    cfg["dataset_override"] = str(Path(args.dataset).resolve()) if args.dataset else None
+    cfg["heldout_override"] = str(Path(args.heldout_dataset).resolve()) if args.heldout_dataset else None
+    cfg["dataset_repo_id"] = args.dataset_repo_id
+    runner = Runner(out=out, store=store, dry_run=args.dry_run, experiment=experiment, scale=args.scale)
+    return cfg, runner, seeds
+
+
+# --- resumable steps ---------------------------------------------------------------------------------
+
+
+def _tool(name: str) -> str:
+    return shutil.which(name, path=str(BIN)) or shutil.which(name) or name
+
+
+def _arg_value(args: Sequence[str], flag: str) -> str | None:
+    for a in args:
+        if a.startswith(flag + "="):
+            return a.split("=", 1)[1]
+    return None
+
+
+class Runner:
+    """Runs the steps of one experiment invocation, skipping those a previous invocation finished."""
+
+    def __init__(
+        self, out: Path, store: Path, dry_run: bool = False, experiment: str = "", scale: str = ""
+    ) -> None:
+        self.out, self.store, self.dry_run = Path(out), Path(store), dry_run
+        self.experiment, self.scale = experiment, scale
+        self.records: list[dict[str, Any]] = []
+        self.env = dict(
+            os.environ, HF_HUB_OFFLINE=os.environ.get("HF_HUB_OFFLINE", "1"), WANDB_MODE="disabled"
+        )
+        self.env.setdefault("MUJOCO_GL", "egl")
+
+    def step(self, kind: str, label: str, tool: str, args: Sequence[str], output_flag: str) -> Path:
+        """Run ``tool args --<output_flag>=<folder>`` unless done; return the folder.
+
+        The folder is ``<store>/<kind>/<hash of tool and args>``, so the same command in another
+        experiment finds the same outputs.
+        """
+        args = list(args)
+        key = hashlib.sha1(json.dumps([tool, args]).encode()).hexdigest()[:12]
+        folder = self.store / kind / key
+        marker, log = folder.with_suffix(".done.json"), folder.with_suffix(".log")
+        record = {
+            "label": label,
+            "kind": kind,
+            "tool": tool,
+            "dir": str(folder),
+            "log": str(log),
+            "args": args,
+        }
+        self.records.append(record)
+        if marker.is_file():
+            record.update(status="skipped", wall_s=json.loads(marker.read_text()).get("wall_s"))
+            return folder
+        full = [tool, *args, f"{output_flag}={folder}"]
+        if kind == "train":
+            ckpt_cfg = folder / CHECKPOINT / "train_config.json"
+            steps = _arg_value(args, "--steps")
+            if _finished_training(folder, steps):
+                self._done(record, marker, full, 0.0, "recovered")  # finished, marker lost
+                return folder
+            if ckpt_cfg.is_file():
+                # --output_dir: the run resumes here even when the store was moved since
+                full = [
+                    tool,
+                    f"--config_path={ckpt_cfg}",
+                    "--resume=true",
+                    f"--steps={steps}",
+                    f"--output_dir={folder}",
+                ]
+        if self.dry_run:
+            record["status"] = "planned"
+            print(f"[plan] {kind:8s} {label}: {' '.join(full)}")
+            return folder
+        if kind in ("train", "eval", "analyze") and "--resume=true" not in full and folder.exists():
+            shutil.rmtree(folder)  # started but nothing to resume from
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        print(f"[run ] {kind:8s} {label} -> {folder}  (log: {log})", flush=True)
+        start = time.monotonic()
+        with log.open("a") as fh:
+            fh.write(f"$ {' '.join(full)}\n")
+            fh.flush()
+            proc = subprocess.run(
+                [_tool(full[0]), *full[1:]], stdout=fh, stderr=subprocess.STDOUT, env=self.env
+            )
+        wall = time.monotonic() - start
+        if proc.returncode != 0:
+            tail = "".join(log.read_text(errors="replace").splitlines(keepends=True)[-40:])
+            raise ExperimentError(
+                f"step {kind} {label!r} failed (exit {proc.returncode}) after {wall:.0f} s; log {log}:\n{tail}"
+            )
+        self._done(record, marker, full, wall, "ran")
+        print(f"[done] {kind:8s} {label} in {wall:.1f} s", flush=True)
+        return folder
+
+    def _done(self, record: dict[str, Any], marker: Path, cmd: list[str], wall: float, status: str) -> None:
+        marker.parent.mkdir(parents=True, exist_ok=True)
+        marker.write_text(
+            json.dumps(
+                {"cmd": cmd, "wall_s": wall, "finished": time.time(), "label": record["label"]}, indent=1
+            )
+        )
+        record.update(status=status, wall_s=wall)
+
+    def summary(self) -> dict[str, Any]:
+        counts: dict[str, int] = {}
+        for r in self.records:
+            counts[r["status"]] = counts.get(r["status"], 0) + 1
+        return {
+            "experiment": self.experiment,
+            "scale": self.scale,
+            "store": str(self.store),
+            "counts": counts,
+            "steps": self.records,
+            "wall_s": sum(r.get("wall_s") or 0.0 for r in self.records if r["status"] == "ran"),
+        }
+
+    def write_summary(self) -> Path:
+        self.out.mkdir(parents=True, exist_ok=True)
+        path = self.out / "run.json"
+        path.write_text(json.dumps(self.summary(), indent=1))
+        return path
+
+
+def _finished_training(folder: Path, steps: str | None) -> bool:
+    last = folder / "checkpoints" / "last"
+    if steps is None or not (last / "pretrained_model" / "model.safetensors").is_file():
+        return False
+    return last.resolve().name == f"{int(steps):06d}"
+
+
+def read_json(path: Path) -> dict[str, Any] | None:
+    """The JSON at ``path``, or None when it is absent (a step of a dry run)."""
+    path = Path(path)
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+# --- the project's commands --------------------------------------------------------------------------
+
+
+def generate(
+    runner: Runner,
+    cfg: Mapping[str, Any],
+    label: str,
+    tasks: Sequence[str],
+    grippers: Sequence[str],
+    episodes: int,
+    seed: int,
+    failure_rate: float | None = None,
+) -> tuple[str, Path]:
+    """``miga-generate`` of expert demonstrations; returns ``(repo_id, root)``."""
+    repo_id = DEFAULT_REPO_ID
+    args = [
+        f"--repo_id={repo_id}",
+        "--source=expert",
+        f"--tasks=[{','.join(tasks)}]",
+        f"--grippers=[{','.join(grippers)}]",
+        f"--platforms=[{','.join(cfg['platforms'])}]",
+        f"--episodes_per_cell={episodes}",
+        f"--image_size={cfg['image_size']}",
+        f"--num_workers={cfg['gen_workers']}",
+        f"--seed={seed}",
+    ]
+    if failure_rate is not None:
+        args.append(f"--failure_rate={failure_rate}")
+    return repo_id, runner.step("generate", label, "miga-generate", args, "--root")
+
+
+def training_data(runner: Runner, cfg: Mapping[str, Any]) -> tuple[str, Path]:
+    """The shared training dataset: ``--dataset`` when given, else generated (seed 0)."""
+    if cfg.get("dataset_override"):
+        return cfg["dataset_repo_id"], Path(cfg["dataset_override"])
+    return generate(
+        runner, cfg, "train_data", cfg["tasks"], cfg["grippers"], cfg["episodes_per_cell"], seed=0
+    )
+
+
+def heldout_data(runner: Runner, cfg: Mapping[str, Any]) -> tuple[str, Path]:
+    """The held-out split for the analyses: ``--heldout_dataset``, else generated with seed 1 and no
+    failure demonstrations; the training dataset itself where the scale sets ``heldout_episodes=0``."""
+    if cfg.get("heldout_override"):
+        return cfg["dataset_repo_id"], Path(cfg["heldout_override"])
+    if not cfg["heldout_episodes"]:
+        return training_data(runner, cfg)
+    return generate(
+        runner,
+        cfg,
+        "heldout_data",
+        cfg["tasks"],
+        cfg["grippers"],
+        cfg["heldout_episodes"],
+        seed=1,
+        failure_rate=0.0,
+    )
+
+
+def train_args(
+    cfg: Mapping[str, Any],
+    data: tuple[str, Path],
+    seed: int,
+    *,
+    tokenizer: str = "gvla",
+    backbone: str = "pi05",
+    policy: Sequence[str] = (),
+    steps: int | None = None,
+) -> list[str]:
+    """``lerobot-train`` flags of a GVLA run from scratch (or from the scale's pretrained backbone)."""
+    steps = int(steps or cfg["steps"])
+    repo_id, root = data
+    args = [
+        "--policy.type=gvla",
+        f"--policy.backbone={backbone}",
+        f"--policy.backbone_size={cfg['backbone_size']}",
+        f"--policy.gripper_tokenizer={tokenizer}",
+        f"--policy.device={cfg['device']}",
+        "--policy.push_to_hub=false",
+        *cfg["policy_args"],
+    ]
+    pretrained = (cfg.get("pretrained_backbone") or {}).get(backbone)
+    if pretrained:
+        args.append(f"--policy.pretrained_backbone={pretrained}")
+    args += [*policy, *_schedule(cfg, steps), f"--dataset.repo_id={repo_id}", f"--dataset.root={root}"]
+    args += _train_tail(cfg, steps, seed)
+    return args
+
+
+def adapt_args(
+    cfg: Mapping[str, Any],
+    source: Path,
+    data: tuple[str, Path],
+    seed: int,
+    *,
+    steps: int,
+    policy: Sequence[str] = (),
+) -> list[str]:
+    """``lerobot-train`` flags of a run that starts from the GVLA checkpoint ``source``
+    (``--policy.init_from``: its architecture and weights; processors rebuilt for ``data``)."""
+    repo_id, root = data
+    args = [
+        "--policy.type=gvla",
+        f"--policy.init_from={source}",
+        f"--policy.device={cfg['device']}",
+        "--policy.push_to_hub=false",
+        *cfg.get("adapt_policy_args", []),
+        *policy,
+        *_schedule(cfg, steps, lr=cfg.get("adapt_lr")),
+        f"--dataset.repo_id={repo_id}",
+        f"--dataset.root={root}",
+    ]
+    return args + _train_tail(cfg, steps, seed)
+
+
+def _schedule(cfg: Mapping[str, Any], steps: int, lr: float | None = None) -> list[str]:
+    return [
+        f"--policy.optimizer_lr={lr or cfg['lr']}",
+        f"--policy.scheduler_warmup_steps={min(int(cfg['warmup_steps']), max(steps // 4, 1))}",
+        f"--policy.scheduler_decay_steps={steps}",
+    ]
+
+
+def _train_tail(cfg: Mapping[str, Any], steps: int, seed: int) -> list[str]:
+    return [
+        "--dataset.video_backend=pyav",
+        f"--steps={steps}",
+        f"--batch_size={cfg['batch_size']}",
+        f"--save_freq={max(steps // int(cfg['checkpoints_per_run']), 1)}",
+        f"--log_freq={cfg['log_freq']}",
+        f"--num_workers={cfg['dataloader_workers']}",
+        f"--seed={seed}",
+        "--wandb.enable=false",
+        "--job_name=experiment",
+    ]
+
+
+def train(runner: Runner, label: str, args: Sequence[str]) -> Path:
+    """One ``lerobot-train`` step; returns its checkpoint folder (``.../checkpoints/last/pretrained_model``)."""
+    return runner.step("train", label, "lerobot-train", args, "--output_dir") / CHECKPOINT
+
+
+def evaluate(
+    runner: Runner,
+    cfg: Mapping[str, Any],
+    label: str,
+    checkpoint: Path,
+    task: str,
+    grippers: Sequence[str],
+    extra: Sequence[str] = (),
+) -> dict[str, list[bool]] | None:
+    """``miga-benchmark`` of ``checkpoint`` on ``task`` x ``grippers`` (the scale's platforms, episodes
+    and step limit); returns cell -> episode successes (None in a dry run)."""
+    ev = cfg["eval"]
+    args = [
+        f"--policy.path={checkpoint}",
+        f"--policy.device={cfg['device']}",
+        f"--env.task={task}",
+        f"--env.grippers=[{','.join(grippers)}]",
+        f"--env.platforms=[{','.join(cfg['platforms'])}]",
+        f"--env.image_size={cfg['image_size']}",
+        f"--eval.n_episodes={ev['n_episodes']}",
+        f"--eval.batch_size={ev['batch_size']}",
+        f"--seed={cfg['eval_seed']}",
+    ]
+    if ev.get("episode_length"):
+        args.append(f"--env.episode_length={ev['episode_length']}")
+    args += list(extra)
+    folder = runner.step("eval", label, "miga-benchmark", args, "--output_dir")
+    info = read_json(folder / "eval_info.json")
+    if info is None:
+        return None
+    from lerobot_gvla.benchmark.rollup import cell_successes
+
+    return cell_successes(info)
+
+
+def analyze(
+    runner: Runner, cfg: Mapping[str, Any], label: str, checkpoint: Path, data: tuple[str, Path]
+) -> dict[str, Any] | None:
+    """``gvla-analyze`` of ``checkpoint`` on ``data``; returns its ``analysis.json`` (None in a dry run)."""
+    an = cfg["analysis"]
+    repo_id, root = data
+    args = [
+        f"--policy.path={checkpoint}",
+        f"--policy.device={cfg['device']}",
+        f"--dataset.repo_id={repo_id}",
+        f"--dataset.root={root}",
+        "--dataset.video_backend=pyav",
+        f"--max_samples={an['max_samples']}",
+        f"--batch_size={an['batch_size']}",
+        "--seed=0",
+    ]
+    folder = runner.step("analyze", label, "gvla-analyze", args, "--output_dir")
+    result = read_json(folder / "analysis.json")
+    if result is not None:
+        result["_dir"] = str(folder)
+    return result
+
+
+# --- numbers --------------------------------------------------------------------------------------------
+
+
+def sr_cell(successes: int, n: int) -> dict[str, Any]:
+    """A success-rate cell: pooled counts, rate and the 95 % Wilson interval."""
+    from lerobot_gvla.benchmark.rollup import wilson_interval
+
+    lo, hi = wilson_interval(int(successes), int(n))
+    return {"k": int(successes), "n": int(n), "rate": successes / n if n else math.nan, "ci95": [lo, hi]}
+
+
+def pool_sr(
+    runs: Iterable[Mapping[str, Iterable[bool]] | None], cell_filter: Any = None
+) -> dict[str, Any] | None:
+    """One SR cell over the episodes of every run (seeds pooled); ``cell_filter(cell_name)`` selects
+    cells. None when no run has an episode (a dry run)."""
+    k = n = 0
+    per_seed = []
+    for cells in runs:
+        if cells is None:
+            continue
+        ks = ns = 0
+        for name, outcomes in cells.items():
+            if cell_filter is None or cell_filter(name):
+                outcomes = [bool(o) for o in outcomes]
+                ks, ns = ks + sum(outcomes), ns + len(outcomes)
+        k, n = k + ks, n + ns
+        per_seed.append(ks / ns if ns else math.nan)
+    if n == 0:
+        return None
+    cell = sr_cell(k, n)
+    cell["per_seed"] = per_seed
+    return cell
+
+
+def mean_cell(values: Iterable[float | None]) -> dict[str, Any] | None:
+    """Mean and sample standard deviation of per-seed values (None entries are left out)."""
+    vals = [float(v) for v in values if v is not None and not (isinstance(v, float) and math.isnan(v))]
+    if not vals:
+        return None
+    mean = sum(vals) / len(vals)
+    std = math.sqrt(sum((v - mean) ** 2 for v in vals) / (len(vals) - 1)) if len(vals) > 1 else 0.0
+    return {"mean": mean, "std": std, "n": len(vals), "values": vals}
+
+
+def format_cell(cell: Any) -> str:
+    """Markdown text of a table cell."""
+    if cell is None:
+        return "-"
+    if isinstance(cell, str):
+        return cell
+    if isinstance(cell, Mapping) and "rate" in cell:
+        lo, hi = cell["ci95"]
+        return f"{100 * cell['rate']:.1f} [{100 * lo:.1f}, {100 * hi:.1f}] ({cell['k']}/{cell['n']})"
+    if isinstance(cell, Mapping) and "mean" in cell:
+        text = f"{cell['mean']:.3f}"
+        return text + (f" ± {cell['std']:.3f} ({cell['n']} seeds)" if cell["n"] > 1 else "")
+    if isinstance(cell, float):
+        return f"{cell:.4g}"
+    return str(cell)
+
+
+def _plot_value(cell: Any) -> tuple[float, tuple[float, float]] | None:
+    if isinstance(cell, Mapping) and "rate" in cell and not math.isnan(cell["rate"]):
+        lo, hi = cell["ci95"]
+        return 100 * cell["rate"], (100 * (cell["rate"] - lo), 100 * (hi - cell["rate"]))
+    if isinstance(cell, Mapping) and "mean" in cell:
+        return cell["mean"], (cell["std"], cell["std"])
+    if isinstance(cell, int | float) and not isinstance(cell, bool) and not math.isnan(cell):
+        return float(cell), (0.0, 0.0)
+    return None
+
+
+def write_table(out: Path, name: str, table: Mapping[str, Any]) -> dict[str, Path]:
+    """Write ``<out>/<name>.json``, ``.md`` and ``.png``.
+
+    ``table``: ``title``, ``columns`` (names), ``rows`` (each ``{"label", "cells": {column: cell}}``),
+    optional ``notes`` (lines), ``paper`` (the paper's numbers, ``{row label: {column: value}}``),
+    ``plot_columns`` (the columns drawn; default: every column with a number), ``separate_axes``
+    (one panel per drawn column, for columns of different units). A cell is None, a
+    string (e.g. ``"not available: ..."``), a number, an SR cell (:func:`sr_cell`) or a mean cell
+    (:func:`mean_cell`).
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    columns, rows = list(table["columns"]), list(table["rows"])
+    paths = {"json": out / f"{name}.json", "md": out / f"{name}.md", "png": out / f"{name}.png"}
+    paths["json"].write_text(json.dumps(table, indent=1, default=str))
+
+    lines = [f"# {table['title']}", ""]
+    lines += ["| | " + " | ".join(columns) + " |", "|---" * (len(columns) + 1) + "|"]
+    for row in rows:
+        lines.append(
+            f"| {row['label']} | " + " | ".join(format_cell(row["cells"].get(c)) for c in columns) + " |"
+        )
+    paper = table.get("paper")
+    if paper:
+        lines += ["", "Paper:", "", "| | " + " | ".join(columns) + " |", "|---" * (len(columns) + 1) + "|"]
+        for label, cells in paper.items():
+            lines.append(f"| {label} | " + " | ".join(format_cell(cells.get(c)) for c in columns) + " |")
+    if table.get("notes"):
+        lines += [""] + [f"- {n}" for n in table["notes"]]
+    lines += ["", f"![{name}]({name}.png)", ""]
+    paths["md"].write_text("\n".join(lines))
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plot_cols = table.get("plot_columns") or [
+        c for c in columns if any(_plot_value(r["cells"].get(c)) is not None for r in rows)
+    ]
+    # one panel per column when the columns have different units (``separate_axes``), else one
+    groups = [[c] for c in plot_cols] if table.get("separate_axes") else [plot_cols]
+    drawn = [r for r in rows if any(_plot_value(r["cells"].get(c)) is not None for c in plot_cols)]
+    per_panel = max(5.0, 0.6 * len(groups[0]) * max(len(drawn), 1) + 2) if len(groups) == 1 else 3.2
+    fig, axes = plt.subplots(1, len(groups), figsize=(per_panel * len(groups), 3.6), squeeze=False)
+    width = 0.8 / max(len(drawn), 1)
+    for ax, cols in zip(axes[0], groups, strict=True):
+        for i, row in enumerate(drawn):
+            xs, ys, errs = [], [], [[], []]
+            for j, col in enumerate(cols):
+                v = _plot_value(row["cells"].get(col))
+                if v is not None:
+                    xs.append(j + (i - (len(drawn) - 1) / 2) * width)
+                    ys.append(v[0])
+                    errs[0].append(v[1][0])
+                    errs[1].append(v[1][1])
+            ax.bar(xs, ys, width=width, yerr=errs, capsize=2, label=row["label"], color=f"C{i % 10}")
+        ax.set_xticks(range(len(cols)), cols, fontsize=8)
+        if table.get("ylabel") and len(groups) == 1:
+            ax.set_ylabel(table["ylabel"])
+    fig.suptitle(table["title"], fontsize=9)
+    if drawn:
+        axes[0][0].legend(fontsize=7, ncols=2)
+    fig.tight_layout()
+    fig.savefig(paths["png"], dpi=110)
+    plt.close(fig)
+    return paths
+
+
+def finish(
+    runner: Runner, name: str, table: dict[str, Any], cfg: Mapping[str, Any], seeds: Sequence[int]
+) -> dict[str, Path]:
+    """Write the table (with the run's scale, seeds and step counts) and ``run.json``."""
+    summary = runner.summary()
+    table.setdefault("notes", [])
+    table["notes"].append(
+        f"scale {cfg['scale']}, training seeds {list(seeds)}, evaluation: miga-benchmark protocol seeds from "
+        f"--seed={cfg['eval_seed']} ({cfg['eval']['n_episodes']} episodes per cell and seed)"
+    )
+    table["meta"] = {
+        "scale": cfg["scale"],
+        "seeds": list(seeds),
+        "steps": summary["counts"],
+        "store": summary["store"],
+    }
+    runner.write_summary()
+    if runner.dry_run:
+        n = len(runner.records)
+        print(f"[plan] {name}: {n} steps, {summary['counts']}; nothing run")
+        return {}
+    paths = write_table(runner.out, name, table)
+    print(
+        f"{name}: steps {summary['counts']}, {summary['wall_s']:.0f} s of step wall time; wrote {paths['md']}"
+    )
+    return paths
+
+
+def main_wrapper(fn: Any, argv: Sequence[str] | None) -> int:
+    """Run a driver's body, turning :class:`ExperimentError` into exit code 2 with one message."""
+    try:
+        fn(argv)
+    except ExperimentError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 0

@@ -1,0 +1,106 @@
+"""Table 2: GVLA vs its gripper-agnostic backbone (``--policy.gripper_tokenizer=none``) on pi0.5 and pi0.
+
+Per backbone and training seed: ``lerobot-train`` GVLA and the baseline on the shared training
+dataset, ``miga-benchmark`` each on the scale's evaluation selection. The table pools the episodes
+of every seed per category and gripper type (95 % Wilson intervals) and gives Avg (the mean of the
+category rates, as in the paper) as mean +- std over seeds.
+
+    python -m experiments.table2 --scale=mini --seeds=0,1,2
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from experiments import common
+
+NAME = "table2"
+ARMS = (("gvla", "GVLA-{b}"), ("none", "{b}"))
+BACKBONE_NAMES = {"pi05": "pi0.5", "pi0": "pi0"}
+
+
+def merge_cells(runs: Sequence[dict[str, list[bool]] | None]) -> dict[str, list[bool]]:
+    """Cell -> the episodes of every run (seeds pooled)."""
+    merged: dict[str, list[bool]] = {}
+    for cells in runs:
+        for name, outcomes in (cells or {}).items():
+            merged.setdefault(name, []).extend(outcomes)
+    return merged
+
+
+def table_rows(
+    results: dict[str, list[dict[str, list[bool]] | None]],
+) -> tuple[list[str], list[dict[str, Any]]]:
+    """Columns and rows of Table 2 from ``label -> per-seed cell successes``."""
+    from lerobot_gvla.benchmark.protocol import CATEGORY_COLUMNS
+    from lerobot_gvla.benchmark.rollup import rollup
+
+    rows, types = [], set()
+    for label, runs in results.items():
+        merged = merge_cells(runs)
+        cells: dict[str, Any] = {}
+        if merged:
+            pooled = rollup(merged)
+            for cat in CATEGORY_COLUMNS:
+                c = pooled["category"].get(cat)
+                cells[cat.capitalize()] = common.sr_cell(c["successes"], c["n"]) if c else None
+            cells["Avg"] = common.mean_cell(
+                100 * rollup(r)["table2"]["rows"]["all"]["avg"] for r in runs if r
+            )
+            cells["Pooled"] = common.sr_cell(pooled["overall"]["successes"], pooled["overall"]["n"])
+            for gtype, c in pooled["gripper_type"].items():
+                types.add(gtype)
+                cells[f"type:{gtype}"] = common.sr_cell(c["successes"], c["n"])
+        rows.append({"label": label, "cells": cells})
+    columns = (
+        [c.capitalize() for c in CATEGORY_COLUMNS] + ["Avg", "Pooled"] + [f"type:{t}" for t in sorted(types)]
+    )
+    return columns, rows
+
+
+def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
+    args = common.arg_parser(NAME, __doc__).parse_args(argv)
+    cfg, runner, seeds = common.setup(NAME, args)
+    data = common.training_data(runner, cfg)
+    results: dict[str, list] = {}
+    for backbone in cfg["backbones"]:
+        for tokenizer, fmt in ARMS:
+            label = fmt.format(b=BACKBONE_NAMES[backbone])
+            results[label] = []
+            for seed in seeds:
+                targs = common.train_args(cfg, data, seed, tokenizer=tokenizer, backbone=backbone)
+                ckpt = common.train(runner, f"{label} seed {seed}", targs)
+                results[label].append(
+                    common.evaluate(
+                        runner, cfg, f"{label} seed {seed}", ckpt, cfg["eval_task"], cfg["grippers"]
+                    )
+                )
+    columns, rows = table_rows(results) if not runner.dry_run else ([], [])
+    paper = json.loads((common.CONFIG_DIR / f"{NAME}.json").read_text())["paper"]
+    table = {
+        "title": "Table 2: success rate (%) of GVLA vs the gripper-agnostic backbone",
+        "columns": columns,
+        "rows": rows,
+        "ylabel": "success rate (%)",
+        "plot_columns": [c for c in columns if c in ("Flat", "Stacked", "Constrained", "Semantic", "Pooled")],
+        "paper": {k: {"Avg": v["avg"]} for k, v in paper.items()},
+        "notes": [
+            f"training: {cfg['tasks']} x {cfg['grippers']} on {cfg['platforms']}, {cfg['episodes_per_cell']} "
+            f"episodes per cell, {cfg['steps']} steps at batch {cfg['batch_size']}, backbone size {cfg['backbone_size']}",
+            "category and gripper-type cells: seeds pooled, 95 % Wilson interval, (successes/episodes); "
+            "Avg: mean of the category rates, mean +- std over seeds",
+        ],
+    }
+    common.finish(runner, NAME, table, cfg, seeds)
+    return table
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return common.main_wrapper(run, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

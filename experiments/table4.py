@@ -1,0 +1,114 @@
+"""Table 4: ablations of GVLA: PE, and the success rate after adapting to a held-out gripper instance.
+
+Per ablation (``full`` = none, else ``--policy.ablation=<name>``) and training seed:
+
+1. ``lerobot-train`` on the shared training dataset (which has no episode of the held-out
+   instances), ``gvla-analyze`` on the held-out split -> PE;
+2. per held-out instance: ``miga-generate`` a few demonstrations of it (seed 2), then
+   ``lerobot-train --policy.init_from=<1's checkpoint> --policy.adapt_instances=[<instance>]
+   --policy.train_mode=gripper`` (only the gripper prompts, routers, adapters and head learn);
+3. ``miga-benchmark`` of the adapted checkpoint on that instance -> adaptation SR (seeds pooled).
+
+    python -m experiments.table4 --scale=mini --seeds=0,1,2
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from experiments import common
+
+NAME = "table4"
+
+
+def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
+    args = common.arg_parser(NAME, __doc__).parse_args(argv)
+    cfg, runner, seeds = common.setup(NAME, args)
+    from miga_taxonomy import default_taxonomy
+
+    tax = default_taxonomy()
+    for inst in cfg["heldout_instances"]:
+        tax.instance(inst)  # a TaxonomyError naming the known instances
+        if inst in cfg["grippers"]:
+            raise common.ExperimentError(
+                f"table4: held-out instance {inst!r} is among the training grippers {cfg['grippers']}; "
+                "remove it from 'grippers' in experiments/configs/table4.json"
+            )
+    data = common.training_data(runner, cfg)
+    heldout = common.heldout_data(runner, cfg)
+    adapt_data = {
+        inst: common.generate(
+            runner,
+            cfg,
+            f"adapt_data {inst}",
+            cfg["tasks"],
+            [inst],
+            cfg["adapt_episodes"],
+            seed=2,
+            failure_rate=0.0,
+        )
+        for inst in cfg["heldout_instances"]
+    }
+    rows = []
+    for ablation in cfg["ablations"]:
+        policy = [] if ablation == "full" else [f"--policy.ablation={ablation}"]
+        label = "GVLA (full)" if ablation == "full" else f"w/o {ablation.removeprefix('no_')}"
+        analyses, evals = [], {inst: [] for inst in cfg["heldout_instances"]}
+        for seed in seeds:
+            ckpt = common.train(
+                runner, f"{label} seed {seed}", common.train_args(cfg, data, seed, policy=policy)
+            )
+            analyses.append(common.analyze(runner, cfg, f"{label} seed {seed}", ckpt, heldout))
+            for inst, idata in adapt_data.items():
+                aargs = common.adapt_args(
+                    cfg,
+                    ckpt,
+                    idata,
+                    seed,
+                    steps=cfg["adapt_steps"],
+                    policy=[f"--policy.adapt_instances=[{inst}]", "--policy.train_mode=gripper"],
+                )
+                adapted = common.train(runner, f"{label} -> {inst} seed {seed}", aargs)
+                evals[inst].append(
+                    common.evaluate(
+                        runner, cfg, f"{label} -> {inst} seed {seed}", adapted, cfg["eval_task"], [inst]
+                    )
+                )
+        cells: dict[str, Any] = {
+            "PE": common.mean_cell((a or {}).get("pe", {}).get("overall") for a in analyses)
+        }
+        for inst in cfg["heldout_instances"]:
+            cells[f"adapt SR {inst}"] = common.pool_sr(evals[inst])
+        rows.append({"label": label, "cells": cells})
+    paper = json.loads((common.CONFIG_DIR / f"{NAME}.json").read_text())["paper"]
+    first = f"adapt SR {cfg['heldout_instances'][0]}"
+    table = {
+        "title": "Table 4: ablations (PE on the held-out split; SR (%) after adapting to a held-out gripper)",
+        "columns": ["PE", *[f"adapt SR {i}" for i in cfg["heldout_instances"]]],
+        "rows": rows,
+        "plot_columns": ["PE", *[f"adapt SR {i}" for i in cfg["heldout_instances"]]],
+        "separate_axes": True,
+        "ylabel": "success rate (%)",
+        "paper": {
+            "GVLA (paper)": {first: paper["full"]["adapt_sr"]},
+            "w/o a component (paper, range)": {first: paper["ablations (range)"]["adapt_sr"]},
+        },
+        "notes": [
+            f"adaptation: {cfg['adapt_episodes']} demonstrations per (task, platform) of each held-out instance, "
+            f"{cfg['adapt_steps']} steps of --policy.train_mode=gripper from each ablation's checkpoint",
+            "SR: seeds pooled, 95 % Wilson interval, (successes/episodes); PE: mean +- std over seeds",
+        ],
+    }
+    common.finish(runner, NAME, table, cfg, seeds)
+    return table
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return common.main_wrapper(run, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

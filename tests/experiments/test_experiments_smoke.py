@@ -1,0 +1,334 @@
+"""The experiment drivers (``experiments/``): numbers of the table writer, resumable steps, every
+driver's plan at every scale, and every driver end to end at ``--scale=smoke``.
+
+The end-to-end tests share one step store (module fixture), so the training dataset and the runs
+that two experiments have in common (e.g. tiny GVLA on pi0.5, seed 0) are made once; each driver
+is then run a second time and must skip every step.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from experiments import adaptation, common, probing, table2, table3, table4  # noqa: E402
+
+DRIVERS = {"table2": table2, "table3": table3, "table4": table4, "probing": probing, "adaptation": adaptation}
+
+
+# --- numbers -------------------------------------------------------------------------------------------
+
+
+def test_sr_cell_is_the_wilson_interval_of_k_over_n():
+    cell = common.sr_cell(3, 10)
+    assert cell["k"] == 3 and cell["n"] == 10 and cell["rate"] == pytest.approx(0.3)
+    # Wilson score interval of 3/10 at 95 %: [0.1078, 0.6032]
+    assert cell["ci95"] == pytest.approx([0.10779, 0.60322], abs=1e-4)
+    assert common.sr_cell(0, 5)["ci95"][0] == 0.0 and common.sr_cell(5, 5)["ci95"][1] == 1.0
+
+
+def test_pool_sr_pools_episodes_over_seeds_and_filters_cells():
+    runs = [
+        {
+            "FlatCan__franka_panda__franka_hand": [True, False],
+            "FlatCan__franka_panda__ur10_suction_cup": [True, True],
+        },
+        {
+            "FlatCan__franka_panda__franka_hand": [True, True],
+            "FlatCan__franka_panda__ur10_suction_cup": [False, False],
+        },
+        None,  # a seed of a dry run
+    ]
+    cell = common.pool_sr(runs)
+    assert (cell["k"], cell["n"]) == (5, 8) and cell["per_seed"] == [0.75, 0.5]
+    jaw = common.pool_sr(runs, lambda name: name.endswith("franka_hand"))
+    assert (jaw["k"], jaw["n"]) == (3, 4)
+    assert common.pool_sr([None, None]) is None
+
+
+def test_mean_cell_and_write_table(tmp_path):
+    m = common.mean_cell([1.0, 2.0, 3.0, None])
+    assert m["mean"] == 2.0 and m["std"] == pytest.approx(1.0) and m["n"] == 3
+    table = {
+        "title": "known input",
+        "columns": ["SR", "PE", "note"],
+        "rows": [
+            {"label": "a", "cells": {"SR": common.sr_cell(3, 10), "PE": m, "note": "not available: x"}},
+            {"label": "b", "cells": {"SR": common.sr_cell(10, 10), "PE": 0.5}},
+        ],
+        "paper": {"a (paper)": {"PE": 0.032}},
+    }
+    paths = common.write_table(tmp_path, "t", table)
+    md = paths["md"].read_text()
+    assert "| a | 30.0 [10.8, 60.3] (3/10) | 2.000 ± 1.000 (3 seeds) | not available: x |" in md
+    assert "| b | 100.0 [72.2, 100.0] (10/10) | 0.5 | - |" in md
+    assert "| a (paper) | - | 0.032 | - |" in md
+    assert json.loads(paths["json"].read_text())["rows"][0]["cells"]["SR"]["k"] == 3
+    assert paths["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# --- steps ---------------------------------------------------------------------------------------------
+
+WRITE = "import sys, pathlib; p = pathlib.Path(sys.argv[-1].split('=', 1)[1]); p.mkdir(parents=True); (p / 'x').write_text('1')"
+
+
+def test_runner_skips_finished_steps_and_reports_failures(tmp_path):
+    r1 = common.Runner(out=tmp_path / "out", store=tmp_path / "store")
+    folder = r1.step("misc", "write", sys.executable, ["-c", WRITE], "--out")
+    assert (folder / "x").read_text() == "1" and r1.records[0]["status"] == "ran"
+    assert folder.with_suffix(".log").is_file() and folder.with_suffix(".done.json").is_file()
+    r2 = common.Runner(out=tmp_path / "out", store=tmp_path / "store")
+    assert (
+        r2.step("misc", "again", sys.executable, ["-c", WRITE], "--out") == folder
+    )  # same command, same folder
+    assert r2.records[0]["status"] == "skipped"  # the script would fail: its folder exists
+    with pytest.raises(common.ExperimentError, match=r"(?s)step misc 'boom' failed \(exit 3\).*went wrong"):
+        r2.step("misc", "boom", sys.executable, ["-c", "print('went wrong'); raise SystemExit(3)"], "--out")
+    assert not any(
+        p.name.endswith(".done.json") and "boom" in p.read_text() for p in (tmp_path / "store/misc").iterdir()
+    )
+
+
+def test_a_finished_training_without_its_marker_is_recovered_not_rerun(tmp_path):
+    runner = common.Runner(out=tmp_path / "out", store=tmp_path / "store")
+    args = ["--policy.type=gvla", "--steps=2"]
+    planned = common.Runner(out=tmp_path / "out", store=tmp_path / "store", dry_run=True)
+    folder = planned.step("train", "t", "lerobot-train", args, "--output_dir")
+    ckpt = folder / "checkpoints" / "000002" / "pretrained_model"
+    ckpt.mkdir(parents=True)
+    (ckpt / "model.safetensors").write_bytes(b"")
+    (folder / "checkpoints" / "last").symlink_to("000002")
+    runner.step("train", "t", "lerobot-train", args, "--output_dir")  # lerobot-train would refuse the folder
+    assert runner.records[0]["status"] == "recovered"
+    partial = common.Runner(out=tmp_path / "out", store=tmp_path / "store", dry_run=True)
+    partial.step("train", "u", "lerobot-train", ["--policy.type=gvla", "--steps=4"], "--output_dir")
+    assert partial.records[0]["status"] == "planned"
+
+
+def test_bad_input_is_refused_before_any_step(tmp_path, capsys):
+    base = [f"--out={tmp_path / 'o'}", f"--store={tmp_path / 's'}"]
+    assert table2.main(["--scale=huge", *base]) == 2
+    assert "--scale='huge' is not a scale; valid: smoke, mini, full" in capsys.readouterr().err
+    assert table2.main(["--scale=smoke", "--seeds=a,b", *base]) == 2
+    assert "--seeds='a,b'" in capsys.readouterr().err
+    assert table3.main(["--scale=smoke", f"--dataset={tmp_path}", *base]) == 2
+    assert "not a LeRobot dataset folder" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()
+
+
+# --- plans at every scale --------------------------------------------------------------------------------
+
+#: steps of each driver's plan at mini scale with 3 seeds (datasets + per-seed train / eval / analyze)
+MINI_STEPS = {
+    "table2": 1 + 2 * 2 * 3 * 2,  # data; 2 backbones x 2 arms x 3 seeds x (train, eval)
+    "table3": 2
+    + (2 + 3) * 3 * 2,  # data + held-out; (gvla +-MoA, 3 baselines no MoA) x 3 seeds x (train, analyze)
+    "table4": 3
+    + 7 * 3 * 4,  # data, held-out, adaptation data; 7 ablations x 3 seeds x (train, analyze, adapt, eval)
+    "probing": 2
+    + (3 + 1) * 3 * 2
+    + 4 * 3 * 3,  # 3 tokenizers + no-MoA x (train, analyze); 4 layers x (train, analyze, eval)
+    "adaptation": 1
+    + 2 * 3
+    + 3
+    * (1 + 2 * 3 * 2),  # data; 2 base arms x 3 seeds; 3 scenarios x (data + 2 arms x 3 seeds x (adapt, eval))
+}
+
+
+@pytest.fixture(scope="module")
+def gvla_config():
+    from lerobot_gvla.configuration_gvla import GVLAConfig
+
+    return GVLAConfig
+
+
+@pytest.mark.parametrize("scale", ["mini", "full"])
+@pytest.mark.parametrize("name", list(DRIVERS))
+def test_plans_use_valid_policy_flags_and_separate_seeds(name, scale, tmp_path, gvla_config):
+    """Every step of every driver at mini and full scale: the lerobot-train policy flags parse into
+    the policy's config, training seeds are --seeds and evaluation uses the protocol's start seed."""
+    import draccus
+
+    runner_out = tmp_path / "out"
+    DRIVERS[name].run(
+        [f"--scale={scale}", "--seeds=0,1,2", f"--out={runner_out}", f"--store={tmp_path / 's'}", "--dry_run"]
+    )
+    steps = json.loads((runner_out / "run.json").read_text())["steps"]
+    assert all(s["status"] == "planned" for s in steps)
+    if scale == "mini":
+        assert len(steps) == MINI_STEPS[name]
+    kinds = {s["kind"] for s in steps}
+    assert {"train"} <= kinds
+    for s in steps:
+        args = s["args"]
+        if s["kind"] == "train":
+            assert common._arg_value(args, "--seed") in {"0", "1", "2"}
+            policy = [
+                "--" + a.removeprefix("--policy.")
+                for a in args
+                if a.startswith("--policy.") and not a.startswith(("--policy.type=", "--policy.init_from="))
+            ]
+            cfg = draccus.parse(config_class=gvla_config, args=policy)
+            if common._arg_value(args, "--policy.init_from") is None:  # else copied from the source
+                assert cfg.backbone_size == ("full" if scale == "full" else "tiny")
+                if scale == "full":
+                    assert cfg.pretrained_backbone in ("lerobot/pi05_base", "lerobot/pi0_base")
+        elif s["kind"] == "eval":
+            assert common._arg_value(args, "--seed") == "1000"
+
+
+# --- every driver end to end at smoke scale ------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    """A step store shared by the drivers' smoke runs, and a runner of one driver (twice)."""
+    root = tmp_path_factory.mktemp("experiments")
+
+    def run_twice(name: str) -> tuple[Path, dict]:
+        out = root / name
+        argv = ["--scale=smoke", f"--out={out}", f"--store={root / 'store'}"]
+        DRIVERS[name].run(argv)
+        first = json.loads((out / "run.json").read_text())
+        DRIVERS[name].run(argv)
+        second = json.loads((out / "run.json").read_text())
+        assert second["counts"] == {"skipped": len(first["steps"])}, second["counts"]
+        return out, first
+
+    return run_twice
+
+
+#: Why three of the five smoke runs are slow-marked: each step is a console script whose start-up
+#: alone (torch, LeRobot, MuJoCo) takes 10-30 s on a shared 2-core machine, so the five drivers' 22
+#: steps take about 7 minutes. The default run keeps table2 and table4 (between them every step
+#: kind: generate, train, adapt with init_from / adapt_instances / train_mode=gripper, eval,
+#: analyze, and resume); the plan tests above build every driver's steps at mini and full scale
+#: and parse their policy flags. ``pytest -m slow tests/experiments`` runs the other three.
+SLOW_NOTE = "table3 / probing / adaptation end to end"
+
+
+def _table(out: Path, name: str) -> dict:
+    for ext in ("json", "md", "png"):
+        assert (out / f"{name}.{ext}").is_file(), f"{name}.{ext} missing"
+    return json.loads((out / f"{name}.json").read_text())
+
+
+def _rows(table: dict) -> dict:
+    return {r["label"]: r["cells"] for r in table["rows"]}
+
+
+def test_table2_smoke(smoke):
+    out, first = smoke("table2")
+    rows = _rows(_table(out, "table2"))
+    assert list(rows) == ["GVLA-pi0.5", "pi0.5"]
+    for cells in rows.values():
+        assert cells["Flat"]["n"] == 2 and cells["Stacked"] is None  # 1 episode x 2 grippers, FlatCan only
+        assert cells["type:parallel_jaw"]["n"] == 1 and cells["type:suction"]["n"] == 1
+        assert 0.0 <= cells["Flat"]["ci95"][0] <= cells["Flat"]["ci95"][1] <= 1.0
+    assert [s["kind"] for s in first["steps"]] == ["generate", "train", "eval", "train", "eval"]
+
+
+@pytest.mark.slow  # see SLOW_NOTE
+def test_table3_smoke(smoke):
+    out, _ = smoke("table3")
+    rows = _rows(_table(out, "table3"))
+    assert list(rows) == ["gvla + MoA", "gvla no MoA", "mlp + MoA", "mlp no MoA"]
+    assert rows["mlp + MoA"]["PE"].startswith(
+        "not available: the policy builds no MoA for gripper_tokenizer=mlp"
+    )
+    for label in ("gvla + MoA", "gvla no MoA", "mlp no MoA"):
+        assert rows[label]["PE"]["n"] == 1 and math.isfinite(rows[label]["PE"]["mean"])
+    assert (out / "heatmaps" / "gvla_with_MoA_seed0.png").is_file()
+
+
+def test_table4_smoke(smoke):
+    out, first = smoke("table4")
+    rows = _rows(_table(out, "table4"))
+    assert list(rows) == ["GVLA (full)", "w/o moa"]
+    for cells in rows.values():
+        assert cells["adapt SR robotiq_2f85"]["n"] == 1 and math.isfinite(cells["PE"]["mean"])
+    adapt = [s for s in first["steps"] if s["kind"] == "train" and "robotiq_2f85" in s["label"]]
+    assert len(adapt) == 2 and all("--policy.train_mode=gripper" in s["args"] for s in adapt)
+    assert all("--policy.adapt_instances=[robotiq_2f85]" in s["args"] for s in adapt)
+
+
+@pytest.mark.slow  # see SLOW_NOTE
+def test_probing_smoke(smoke):
+    out, _ = smoke("probing")
+    lpa = _rows(_table(out, "probing_lpa"))
+    assert list(lpa) == ["gvla", "noise"] and {"vlm.0", "vlm.1", "expert.0", "expert.1"} <= set(lpa["gvla"])
+    stype_table = _table(out, "probing_stype")
+    stype = _rows(stype_table)
+    assert set(stype) == {"gvla", "noise", "gvla no MoA"} and set(stype["gvla no MoA"]) == {
+        "expert.0",
+        "expert.1",
+    }
+    means = {k: v["mean"] for k, v in stype["gvla no MoA"].items()}
+    chosen = int(max(means, key=means.get).split(".")[1])
+    assert f"the MoA layer chosen by the no-MoA S_type: expert.{chosen}" in stype_table["notes"]
+    _table(out, "probing_gcs")
+    moa = _rows(_table(out, "probing_moa_layer"))  # smoke: the last layer only (the default placement)
+    assert list(moa) == ["MoA at expert.1" + (" (chosen)" if chosen == 1 else "")]
+    assert next(iter(moa.values()))["SR"]["n"] == 2
+
+
+@pytest.mark.slow  # see SLOW_NOTE
+def test_adaptation_smoke(smoke):
+    out, first = smoke("adaptation")
+    rows = _rows(_table(out, "adaptation"))
+    assert list(rows) == ["unseen_gripper (StackTop: robotiq_2f85)", "zero-shot novel objects"]
+    unseen = rows["unseen_gripper (StackTop: robotiq_2f85)"]
+    assert unseen["GVLA"]["n"] == 1 and unseen["gripper-agnostic (none)"]["n"] == 1
+    assert rows["zero-shot novel objects"]["GVLA"].startswith("not available: no novel variants")
+    adapted = {s["label"]: s["args"] for s in first["steps"] if s["kind"] == "train" and "->" in s["label"]}
+    assert "--policy.adapt_instances=[robotiq_2f85]" in adapted["gvla -> unseen_gripper seed 0"]
+    assert not any(a.startswith("--policy.adapt_instances") for a in adapted["none -> unseen_gripper seed 0"])
+
+
+def test_an_interrupted_training_resumes_from_its_last_checkpoint(smoke, tmp_path):
+    """A training folder with a checkpoint short of its steps (here: table2's finished 2-step run,
+    copied to the folder of the same command with 3 steps) resumes with lerobot-train --resume."""
+    out, _ = smoke("table2")
+    step = next(s for s in json.loads((out / "run.json").read_text())["steps"] if s["kind"] == "train")
+    args = [a if not a.startswith("--steps=") else "--steps=3" for a in step["args"]]
+    store = Path(json.loads((out / "run.json").read_text())["store"])
+    target = common.Runner(out=tmp_path, store=store, dry_run=True).step(
+        "train", "t", "lerobot-train", args, "--output_dir"
+    )
+    shutil.copytree(step["dir"], target, symlinks=True)
+    runner = common.Runner(out=tmp_path, store=store)
+    runner.step("train", "resumed", "lerobot-train", args, "--output_dir")
+    assert runner.records[0]["status"] == "ran"
+    assert "--resume=true" in target.with_suffix(".log").read_text()
+    assert (target / "checkpoints" / "last").resolve().name == "000003"
+    assert (target / "checkpoints" / "000002").is_dir()  # the copied checkpoint it resumed from
+
+
+def test_an_existing_dataset_replaces_generation(tmp_path):
+    data = tmp_path / "my_dataset"
+    (data / "meta").mkdir(parents=True)
+    (data / "meta" / "info.json").write_text("{}")  # the driver only checks the folder's layout
+    out = tmp_path / "out"
+    table2.run(
+        [
+            "--scale=smoke",
+            f"--dataset={data}",
+            "--dataset_repo_id=me/data",
+            f"--out={out}",
+            f"--store={tmp_path / 's'}",
+            "--dry_run",
+        ]
+    )
+    steps = json.loads((out / "run.json").read_text())["steps"]
+    assert [s["kind"] for s in steps] == ["train", "eval", "train", "eval"]
+    train = steps[0]["args"]
+    assert f"--dataset.root={data}" in train and "--dataset.repo_id=me/data" in train
