@@ -4,8 +4,10 @@ LeRobot's own model card (its template, the training and dataset sections) with 
 needs on top: the base model (the backbone checkpoint the run started from), the gripper
 vocabulary and the grippers the checkpoint was trained on, the gripper it assumes when an
 observation carries none, the cameras the policy actually reads (depth streams of a MiGA dataset
-stay out), the rollout command and the fine-tune habit (``--policy.path=<this checkpoint>``); and a
-warning when a ``backbone_size=full`` model started from random weights.
+stay out), the action / state layout it was trained on (``trained_layout``: layout name, dimension,
+the feature names when they are few), the rollout command and the fine-tune habit
+(``--policy.path=<this checkpoint>`` on data of that layout, ``--policy.init_from`` on another); and
+a warning when a ``backbone_size=full`` model started from random weights.
 """
 
 from __future__ import annotations
@@ -73,6 +75,41 @@ def _camera_spec(cameras: list[str]) -> str:
     )
 
 
+#: a layout's feature names are listed on the card up to this many
+MAX_LISTED_NAMES = 12
+
+
+def layout_phrase(entry: dict[str, Any] | None) -> str:
+    """``joint_pos``, 6-D: `shoulder_pan.pos`, ... for one ``trained_layout`` entry (names when few)."""
+    if not entry:
+        return "not recorded"
+    layout, dim, names = entry.get("layout") or "?", entry.get("dim"), entry.get("names")
+    text = f"`{layout}`" + (f", {dim}-D" if dim is not None else "")
+    if names and len(names) <= MAX_LISTED_NAMES:
+        text += ": " + ", ".join(f"`{n}`" for n in names)
+    elif names:
+        text += f" ({len(names)} names, see `trained_layout` in config.json)"
+    return text
+
+
+def _layout_lines(trained: dict[str, Any] | None) -> list[str]:
+    if not trained:
+        return [
+            "Not recorded (a checkpoint from before layouts were recorded): the data it meets is not "
+            "checked against the training layout."
+        ]
+    state, action = trained.get("state") or {}, trained.get("action") or {}
+    return [
+        f"- **state** (`observation.state`): {layout_phrase(state)}",
+        f"- **action**: {layout_phrase(action)}",
+        "",
+        "`--policy.path=<this checkpoint>` runs and fine-tunes on this layout only: `lerobot-train` on a "
+        "dataset of another layout, `lerobot-eval` on an environment with another action dimension and "
+        "`lerobot-rollout` on a robot whose state has another dimension are refused before a step or an action. "
+        "Data of another layout is a new run: `--policy.type=gvla --policy.init_from=<this checkpoint>`.",
+    ]
+
+
 def _grippers_table(grippers: list[dict[str, str]]) -> str:
     rows = ["| platform | type | instance |", "|---|---|---|"]
     rows += [f"| {g['platform']} | {g['type']} | {g['instance']} |" for g in grippers]
@@ -114,6 +151,8 @@ def gvla_card_section(
         parts.append(
             "- instances: " + ", ".join(f"{n} ({types.get(n, '?')})" for n in vocab.get("instance", []))
         )
+    parts += ["", "### Action / state layout", ""]
+    parts += _layout_lines(getattr(config, "trained_layout", None))
     parts += ["", "### Trained grippers", ""]
     if config.trained_grippers:
         parts.append(_grippers_table(config.trained_grippers))
@@ -132,6 +171,14 @@ def gvla_card_section(
             "Observations without `observation.gripper.*` (a real robot) need the gripper: add "
             "`--policy.fixed_gripper='{platform: ..., type: ..., instance: ...}'`."
         )
+    state = (getattr(config, "trained_layout", None) or {}).get("state") or {}
+    if state.get("layout") not in (None, "joint_pos") and state.get("dim") is not None:
+        parts += [
+            "",
+            f"Its state layout is `{state['layout']}` ({state['dim']}-D): the robot's `observation.state` must "
+            f"have {state['dim']} values (a joint-position arm such as the SO-101 follower is refused); "
+            f"`lerobot-eval --policy.path={ckpt} --env.type=miga` runs it in the MiGA simulator.",
+        ]
     parts += [
         "",
         "```bash",
@@ -148,7 +195,8 @@ def gvla_card_section(
         "",
         "```bash",
         f"lerobot-train --policy.path={ckpt} --dataset.repo_id={data} --steps=20000",
-        "# a gripper it does not know yet: a new run that starts from these weights",
+        "# a gripper it does not know yet, or data of another action / state layout:",
+        "# a new run that starts from these weights",
         f"lerobot-train --policy.type=gvla --policy.init_from={ckpt} \\",
         "  --policy.adapt_instances='[my_gripper:parallel_jaw]' --dataset.repo_id=<its dataset>",
         "```",

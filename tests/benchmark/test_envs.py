@@ -82,3 +82,84 @@ def test_episodes_reset_with_the_protocol_seed_of_their_cell():
         raw.close()
         for by_id in envs.values():
             by_id[0].close()
+
+
+def _play(vec, seed: int, act) -> dict:
+    """One episode of a one-env benchmark vector env, as lerobot-eval's rollout resets it; its trace."""
+    from lerobot.envs.utils import NEW_ROLLOUT_OPTION
+
+    vec.reset(seed=[seed], options={NEW_ROLLOUT_OPTION: True})
+    while True:
+        _, _, term, trunc, _ = vec.step(act()[None])
+        if term[0] or trunc[0]:
+            break
+    ((last_seed, trace),) = vec.call("episode_traces")[0][-1:]
+    assert last_seed == eval_seed(vec.envs[0].get_wrapper_attr("cell"), seed)
+    return trace
+
+
+def test_episode_traces_tell_the_grippers_strategy_from_the_rollout():
+    """A suction cup's lift reads as suction, a parallel jaw's as a horizontal pinch; doing nothing as none."""
+    from miga_envs import make_expert
+
+    cfg = MigaEnvConfig(
+        task="Minimal", grippers=["franka_hand", "cobot_pump"], obs_type="state", episode_length=60
+    )
+    envs = cfg.create_envs(n_envs=1, use_async_envs=False)
+    traces = {}
+    try:
+        for cell, by_id in envs.items():
+            vec = by_id[0]
+            vec.reset(seed=[0])
+            expert = make_expert(vec.envs[0])
+            traces[cell] = _play(vec, 1000, expert.act)
+            traces[cell + "/still"] = _play(vec, 1001, lambda: np.zeros(7, np.float32))
+            assert len(vec.call("episode_traces")[0]) == 2  # one trace per finished episode
+    finally:
+        for by_id in envs.values():
+            by_id[0].close()
+    jaw, cup = traces["Minimal__franka_panda__franka_hand"], traces["Minimal__franka_panda__cobot_pump"]
+    assert jaw["strategy"] == "pinch" and jaw["lift_contact"]["closing_axis"] == "horizontal"
+    assert jaw["lift_contact"]["contact_bodies"] == 2
+    assert cup["strategy"] == "suction" and cup["lift_contact"]["contact_bodies"] == 1
+    assert cup["lift_contact"]["closing_axis"] is None
+    for t in (jaw, cup):
+        names = [name for name, _ in t["reached"]]
+        assert names == ["held", "lifted", "is_success"]  # touched, then lifted, then the success rule
+        steps = dict(t["reached"])
+        assert steps["held"] < steps["lifted"] <= steps["is_success"] == t["steps"] < 60
+        assert t["lift_contact"]["step"] == steps["lifted"] and t["max_lift"] >= 0.15
+        assert t["lost"] == [] and t["slide_before_lift"] < 0.02
+    for cell in envs:
+        still = traces[cell + "/still"]
+        assert still["steps"] == 60 and still["reached"] == [] and still["strategy"] is None
+        assert still["lift_contact"] is None and abs(still["max_lift"]) < 0.005
+
+
+def test_episode_traces_tell_strategies_of_one_gripper_apart():
+    """FlatCase with a parallel jaw: the expert's push-to-edge side grasp (slid, vertical closing axis) vs a
+    top-down pinch that never lifts the thin case; FlatBall with three fingers: an envelop."""
+    from miga_envs import make_expert
+
+    runs = {
+        "push": ("FlatCase", "franka_hand", None),
+        "top": ("FlatCase", "franka_hand", "pinch_top"),
+        "ball": ("FlatBall", "robotiq_3f", None),
+    }
+    traces = {}
+    for key, (task, gripper, strategy) in runs.items():
+        cfg = MigaEnvConfig(task=task, grippers=[gripper], obs_type="state")
+        vec = next(iter(cfg.create_envs(n_envs=1, use_async_envs=False).values()))[0]
+        try:
+            vec.reset(seed=[0])
+            expert = make_expert(vec.envs[0], strategy=strategy)
+            traces[key] = _play(vec, 1000, expert.act)
+        finally:
+            vec.close()
+    push, top, ball = traces["push"], traces["top"], traces["ball"]
+    assert push["strategy"] == "pinch" and push["lift_contact"]["closing_axis"] == "vertical"
+    assert push["slide_before_lift"] > 0.03  # pushed over the stand's edge before the grasp
+    assert push["max_held_steps"] >= push["hold_steps"] == 10 and push["reached"][-1][0] == "is_success"
+    assert top["strategy"] is None and top["reached"] == [["held", top["reached"][0][1]]]
+    assert top["max_lift"] < 0.01 and top["max_held_steps"] == 0
+    assert ball["strategy"] == "envelop" and ball["lift_contact"]["contact_bodies"] == 3

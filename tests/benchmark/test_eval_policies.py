@@ -47,6 +47,10 @@ def test_act_sweep_over_two_local_tasks_equals_unsharded_lerobot_eval(act_checkp
         assert one[cell]["seeds"] == sharded[cell]["seeds"]
         assert None not in one[cell]["episode_digests"]
         assert one[cell]["episode_digests"] == sharded[cell]["episode_digests"]
+        # a trace per episode of what the policy did (8 steps, the untrained ACT lifts nothing)
+        traces = one[cell]["episode_traces"]
+        assert traces == sharded[cell]["episode_traces"] and len(traces) == 2
+        assert all(t["steps"] == 8 and t["strategy"] is None and t["max_lift"] < 0.05 for t in traces)
     assert one[CELLS[0]]["episode_digests"] != one[CELLS[1]]["episode_digests"]
     for rank in (0, 1):  # one shard per executor task; datatrove recorded both as complete
         assert (tmp_path / "sharded" / "shards" / f"shard-{rank:05d}.json").is_file()

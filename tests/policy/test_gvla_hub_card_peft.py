@@ -14,7 +14,8 @@ from lerobot.configs.default import PeftConfig
 from lerobot.policies.factory import make_pre_post_processors
 from lerobot.utils.constants import ACTION
 
-from lerobot_gvla.model_card import gvla_model_card, random_weights_warning
+from lerobot_gvla.layouts import features_layout
+from lerobot_gvla.model_card import gvla_card_section, gvla_model_card, random_weights_warning
 from lerobot_gvla.modeling_gvla import GRIPPER_MODULES, GVLAPolicy
 from lerobot_gvla.processor_gvla import make_gvla_pre_post_processors
 from lerobot_gvla.vocabulary import GripperVocabularyError
@@ -121,6 +122,41 @@ def test_model_card_names_base_model_vocabulary_cameras_and_commands(tmp_path):
     assert "{ front: {type: opencv, index_or_path: 0" in section and "wrist: {" not in section
     assert "lerobot-train --policy.path=someone/my_gvla --dataset.repo_id=someone/my_miga" in section
     assert "Warning" not in section
+
+
+def test_model_card_states_the_trained_layout(tmp_path):
+    ds = make_dataset(tmp_path / "ds", grippers=[("ur5", "robotiq_3f")], episodes=1)
+    policy = GVLAPolicy(make_config(), dataset_meta=ds.meta)  # training records the dataset's layout
+    layout = str(gvla_model_card(policy, None)).split("### Action / state layout")[1].split("###")[0]
+    assert "**state** (`observation.state`): `miga_eef8`, 8-D" in layout
+    assert "**action**: `miga_eef_delta7`, 7-D" in layout
+    assert "--policy.init_from=<this checkpoint>" in layout
+    running = str(gvla_model_card(policy, None)).split("### Running it")[1]
+    assert "state layout is `miga_eef8` (8-D)" in running and "--env.type=miga" in running
+
+    joints = [f"{j}.pos" for j in ("shoulder_pan", "shoulder_lift", "elbow_flex", "wrist_flex", "wrist_roll")]
+    so101 = {
+        "observation.state": {"dtype": "float32", "shape": (6,), "names": [*joints, "gripper.pos"]},
+        "action": {"dtype": "float32", "shape": (6,), "names": [*joints, "gripper.pos"]},
+    }
+    policy.config.trained_layout = features_layout(so101)  # as a run on an SO-101 recording records
+    layout = gvla_card_section(policy.config).split("### Action / state layout")[1].split("###")[0]
+    assert (
+        "**state** (`observation.state`): `joint_pos`, 6-D: `shoulder_pan.pos`, `shoulder_lift.pos`" in layout
+    )
+    assert "`wrist_roll.pos`, `gripper.pos`" in layout and "miga_eef" not in layout
+    assert "state layout is" not in gvla_card_section(policy.config)  # an arm's layout: the rollout fits
+
+    many = [f"j{i}" for i in range(20)]
+    policy.config.trained_layout = features_layout(
+        {"observation.state": {"dtype": "float32", "shape": (20,), "names": many}}
+    )
+    layout = gvla_card_section(policy.config).split("### Action / state layout")[1].split("###")[0]
+    assert "`native`, 20-D (20 names, see `trained_layout` in config.json)" in layout and "`j3`" not in layout
+
+    policy.config.trained_layout = None  # a checkpoint from before layouts were recorded
+    layout = gvla_card_section(policy.config).split("### Action / state layout")[1].split("###")[0]
+    assert "Not recorded" in layout and "8-D" not in layout
 
 
 def test_random_weights_warning():

@@ -11,7 +11,9 @@ It takes lerobot-eval's own flags (``--policy.*``, ``--env.*``, ``--eval.*``, ``
 ``--output_dir``; ``--env.type`` defaults to ``miga``) and runs lerobot-eval's own functions
 (``make_env``, ``make_policy``, ``make_pre_post_processors``, ``make_env_pre_post_processors``,
 ``run_one``): the same rollouts, the same ``eval_info.json`` (per cell, per group, overall), plus
-each episode's protocol seed and a digest of its state trajectory. Then it writes the roll-up
+each episode's protocol seed, a digest of its state trajectory and a trace of what the policy did
+(task parts reached, lift, the gripper's contact mode when it lifted the object:
+:class:`lerobot_gvla.benchmark.envs.RolloutTrace`). Then it writes the roll-up
 (:mod:`lerobot_gvla.benchmark.rollup`) beside ``eval_info.json``.
 
 Each cell re-seeds LeRobot's RNGs with its first protocol seed before its rollouts, so a cell's
@@ -128,7 +130,7 @@ def evaluate_cells(cfg: EvalPipelineConfig, cells: list[str] | None = None) -> d
     """Evaluate ``cells`` (task group names; None: all of ``cfg.env``) with lerobot-eval's functions.
 
     Returns an ``eval_info`` dict (``per_task``, ``per_group``, ``overall``) whose per-task
-    metrics also hold each episode's protocol ``seeds`` and ``episode_digests``.
+    metrics also hold each episode's protocol ``seeds``, ``episode_digests`` and ``episode_traces``.
     """
     import torch
     from lerobot.envs import make_env, make_env_pre_post_processors
@@ -198,7 +200,7 @@ def _render(cfg: EvalPipelineConfig) -> int:
 
 
 def _episode_log(env, group: str, start_seed: int, n_episodes: int) -> dict[str, list]:
-    """The protocol seed and state digest of each episode, in episode order."""
+    """The protocol seed, state digest and rollout trace of each episode, in episode order."""
     from .protocol import cell_seeds
 
     seeds = cell_seeds(group, n_episodes, start_seed)
@@ -206,7 +208,15 @@ def _episode_log(env, group: str, start_seed: int, n_episodes: int) -> dict[str,
     for log in env.call("episode_log"):
         for seed, digest, _ in log:
             by_seed[seed] = digest
-    return {"seeds": seeds, "episode_digests": [by_seed.get(s) for s in seeds]}
+    traces: dict[int, dict] = {}
+    for log in env.call("episode_traces"):
+        for seed, trace in log:
+            traces[seed] = trace
+    return {
+        "seeds": seeds,
+        "episode_digests": [by_seed.get(s) for s in seeds],
+        "episode_traces": [traces.get(s) for s in seeds],
+    }
 
 
 def aggregate(per_task: list[dict], eval_s: float) -> dict[str, Any]:
