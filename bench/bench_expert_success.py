@@ -14,6 +14,13 @@ until the env terminates (success) or truncates (time limit). Goal: >= 90 % in e
     .venv/bin/python bench/bench_expert_success.py --tasks Minimal --platforms so101 --episodes 5 \
         --out /tmp/so101.md
 
+``--variant novel`` measures the zero-shot object variant (``gym.make(id, variant="novel")``,
+``miga_envs.list_variants()``) instead of the training objects; a task without that variant is
+an error naming the tasks that have it.
+
+    .venv/bin/python bench/bench_expert_success.py --variant novel --platforms franka_panda \
+        --episodes 5 --out /tmp/novel.md
+
 ``--tasks`` takes task names and / or category names. The table (markdown) is printed and
 written to ``--out`` (default ``docs/expert_success.md``); ``--json`` also writes the raw counts.
 """
@@ -114,16 +121,28 @@ def run_episode(env, seed: int, strategy: str | None = None, noise: float = 0.0)
 
 
 def run_cell(args: tuple) -> dict:
-    task, gripper, platform, episodes, strategy, noise = args
+    task, gripper, platform, episodes, strategy, noise, *rest = args
+    variant = rest[0] if rest else "train"
     import gymnasium as gym
 
     import miga_envs
 
     t0 = time.perf_counter()
     env = gym.make(
-        miga_envs.get_task_class(task).gym_id(), platform=platform, gripper=gripper, obs_type="state"
+        miga_envs.get_task_class(task).gym_id(),
+        platform=platform,
+        gripper=gripper,
+        obs_type="state",
+        variant=variant,
     )
-    out = {"task": task, "gripper": gripper, "platform": platform, "strategy": strategy, "episodes": episodes}
+    out = {
+        "task": task,
+        "gripper": gripper,
+        "platform": platform,
+        "strategy": strategy,
+        "episodes": episodes,
+        "variant": variant,
+    }
     try:
         res = [run_episode(env, k, strategy, noise) for k in range(episodes)]
         out.update(
@@ -174,6 +193,16 @@ def _progress(r: dict, i: int, n: int) -> None:
 
 
 # --- table ------------------------------------------------------------------------------------------------
+def check_variant(tasks: list[dict], variant: str) -> None:
+    """Exit with a clear message unless every selected task has the object variant ``variant``."""
+    missing = [t["name"] for t in tasks if variant not in t["variants"]]
+    if missing:
+        have = sorted({v for t in tasks for v in t["variants"]})
+        raise SystemExit(
+            f"--variant {variant!r}: tasks {missing} do not have it; variants of the selected tasks: {have}"
+        )
+
+
 def markdown_table(results: list[dict], command: str) -> str:
     from miga_envs.robots import arm_names
 
@@ -185,8 +214,10 @@ def markdown_table(results: list[dict], command: str) -> str:
     from miga_taxonomy import default_taxonomy
 
     tax = default_taxonomy()
+    variant = results[0].get("variant", "train") if results else "train"
     lines = [
-        f"Expert success (episodes per cell: {results[0]['episodes'] if results else 0}; seeds 0..n-1).",
+        f"Expert success (episodes per cell: {results[0]['episodes'] if results else 0}; seeds 0..n-1; "
+        f"object variant: {variant}).",
         "",
         f"Command: `{command}`",
         "",
@@ -239,14 +270,21 @@ def main(argv: list[str] | None = None) -> int:
         "--out", default=str(ROOT / "docs" / "expert_success.md"), help="markdown output file ('' for none)"
     )
     ap.add_argument("--json", default="", help="also write the raw results here")
+    ap.add_argument(
+        "--variant",
+        default="train",
+        help="object variant of every task: 'train' (training objects) or 'novel' (zero-shot objects)",
+    )
     a = ap.parse_args(argv)
     skipped: list[str] = []
-    cells = select_cells(select_tasks(a.tasks), a.grippers, a.platforms, skipped)
+    tasks = select_tasks(a.tasks)
+    check_variant(tasks, a.variant)
+    cells = select_cells(tasks, a.grippers, a.platforms, skipped)
     if skipped:
         print(f"skipped {len(skipped)} unsupported cell(s), e.g. {skipped[0]}", file=sys.stderr)
     if not cells:
         raise SystemExit("no (task, gripper, platform) cell matches the selection")
-    jobs = [(t, g, p, a.episodes, None, a.noise) for t, g, p in cells]
+    jobs = [(t, g, p, a.episodes, None, a.noise, a.variant) for t, g, p in cells]
     t0 = time.perf_counter()
     results = run_cells(jobs, a.workers)
     command = "python bench/bench_expert_success.py " + " ".join(argv if argv is not None else sys.argv[1:])

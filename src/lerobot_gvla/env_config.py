@@ -154,6 +154,9 @@ class MigaEnvConfig(EnvConfig):
     ``benchmark_seeds``: reset each episode with the benchmark protocol's seed of its cell (seeds
     disjoint from every seed miga-generate uses; see :mod:`lerobot_gvla.benchmark.protocol`);
     false passes lerobot-eval's seeds through unchanged.
+    ``variant``: the object variant every env is made with (``gym.make(id, variant=...)``):
+    ``train`` (the training objects) or ``novel`` (zero-shot objects sharing their functional
+    attributes; ``miga_envs.list_variants()``); every selected task must have it.
     Envs are created lazily: no env exists (and no worker process runs) until lerobot-eval first
     uses a cell, and each cell's envs are closed before the next starts.
     """
@@ -167,6 +170,7 @@ class MigaEnvConfig(EnvConfig):
     render_mode: str = "rgb_array"
     episode_length: int | None = None
     benchmark_seeds: bool = True
+    variant: str = "train"
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=dict)
 
@@ -188,6 +192,17 @@ class MigaEnvConfig(EnvConfig):
         if not self.grippers or not self.platforms:
             raise MigaEnvConfigError("--env.grippers and --env.platforms must each name at least one entry")
         self.cells()  # an unknown task or an unsupported (task, gripper) pair: refused before any work
+        lacking = [
+            t["name"] for t in self.selected_tasks() if self.variant not in t.get("variants", ("train",))
+        ]
+        if lacking:
+            have = sorted(
+                set.intersection(*(set(t.get("variants", ("train",))) for t in self.selected_tasks()))
+            )
+            raise MigaEnvConfigError(
+                f"--env.variant={self.variant!r}: tasks {lacking} have no such object variant; valid for "
+                f"--env.task={self.task!r}: {', '.join(have)}"
+            )
         size = self.image_size
         self.features = {ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(7,))}
         self.features_map = {ACTION: ACTION, "agent_pos": OBS_STATE}
@@ -207,7 +222,12 @@ class MigaEnvConfig(EnvConfig):
 
     @property
     def gym_kwargs(self) -> dict[str, Any]:
-        return {"image_size": self.image_size, "obs_type": self.obs_type, "render_mode": self.render_mode}
+        return {
+            "image_size": self.image_size,
+            "obs_type": self.obs_type,
+            "render_mode": self.render_mode,
+            "variant": self.variant,
+        }
 
     def selected_tasks(self) -> list[dict]:
         """The registered tasks that ``task`` names (see the class docstring)."""

@@ -8,6 +8,7 @@
     env = gym.make("miga/Minimal-v0", platform="franka_panda", gripper="franka_hand",
                    image_size=128, render_mode="rgb_array")
     miga_envs.list_tasks()   # [{"name": "Minimal", "id": "miga/Minimal-v0", ...}, ...]
+    gym.make("miga/FlatCase-v0", variant="novel")   # zero-shot objects (miga_envs.list_variants())
     obs, info = env.reset(seed=0)
     expert = miga_envs.make_expert(env, noise=0.0, seed=0)   # scripted demonstrations
 
@@ -24,7 +25,7 @@ _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
 
 from miga_envs import tasks as _tasks
 from miga_envs.errors import InvalidActionError, MigaEnvError, ResetNeededError
-from miga_envs.registration import get_task_class, list_tasks, register_task
+from miga_envs.registration import get_task_class, list_tasks, list_variants, register_task
 
 __all__ = [
     "InvalidActionError",
@@ -33,6 +34,7 @@ __all__ = [
     "ResetNeededError",
     "get_task_class",
     "list_tasks",
+    "list_variants",
     "make_expert",
     "register_task",
 ]

@@ -198,6 +198,7 @@ class MigaEnv(gym.Env):
     | ``control_freq`` | 20 | control steps per second (physics ``timestep`` 0.002 s) |
     | ``settle_steps`` | task's (5) | zero-action steps inside ``reset`` |
     | ``terminate_on_success`` | True | end the episode on success |
+    | ``variant`` | ``"train"`` | object variant: ``"train"`` (training objects) or ``"novel"`` (zero-shot objects; ``Task.variant_names()``) |
     | ``task_kwargs`` | ``{}`` | options for the task's constructor |
     | ``arm_kwargs`` | ``{}`` | options for the arm (e.g. ``mesh="collision"`` for the Panda) |
 
@@ -225,6 +226,7 @@ class MigaEnv(gym.Env):
         arm_kwargs: dict | None = None,
         ik_config: IKConfig | None = None,
         action_layout: str = "eef_delta",
+        variant: str = "train",
     ) -> None:
         # --- validate every argument before any heavy work -------------------------------------
         obs_type = _OBS_ALIASES.get(obs_type, obs_type)
@@ -249,6 +251,9 @@ class MigaEnv(gym.Env):
         tax.instance(gripper_name)
         task_cls = get_task_class(task) if isinstance(task, str) else task
         task_cls.check_language()
+        task_cls.check_variant(variant)  # ValueError naming the task's variants
+        if task_kwargs and "variant" in task_kwargs:
+            raise ValueError("pass the object variant as `variant=`, not inside `task_kwargs`")
         if platform not in ARMS:
             make_arm(platform)  # TaxonomyError: the platform has no arm model (lists those that do)
         if platform not in task_cls.supported_platforms():
@@ -278,7 +283,7 @@ class MigaEnv(gym.Env):
         # --- build ----------------------------------------------------------------------------
         self.arm = make_arm(platform, **(arm_kwargs or {}))
         self.gripper = _make_gripper(gripper)
-        self.task_def: Task = task_cls(**(task_kwargs or {}))
+        self.task_def: Task = task_cls(variant=variant, **(task_kwargs or {}))
         self.scene = build_scene(
             self.arm, self.gripper, self.task_def, image_size=self.image_size, timestep=timestep
         )
@@ -288,6 +293,8 @@ class MigaEnv(gym.Env):
 
         # the env attributes LeRobot reads; the objective is re-drawn on every reset
         self.task = task_cls.name
+        #: the object variant ("train": the training objects; "novel": zero-shot objects)
+        self.variant = variant
         self.task_description = self.task_def.instruction()
         self.gripper_description = self.task_def.gripper_description(gripper_name)
         self.category = task_cls.category

@@ -41,6 +41,7 @@ def register_task(cls: type[Task] | None = None, *, max_episode_steps: int | Non
             )
         task_cls.supported_gripper_types()  # validates the type names
         task_cls.check_language()  # a gripper-agnostic objective, known types
+        task_cls.check_variants()  # overrides name real object parameters
         TASKS[task_cls.name] = task_cls
         gym_id = task_cls.gym_id()
         if gym_id in gym.registry:
@@ -58,7 +59,8 @@ def register_task(cls: type[Task] | None = None, *, max_episode_steps: int | Non
 
 def list_tasks(category: str | None = None, benchmark_only: bool = False) -> list[dict]:
     """Per registered task: ``name``, ``id`` (gymnasium id), ``category``,
-    ``supported_gripper_types``, ``benchmark``, ``success_height``, ``max_episode_steps``."""
+    ``supported_gripper_types``, ``benchmark``, ``success_height``, ``max_episode_steps``,
+    ``variants`` (the object variants ``gym.make(id, variant=...)`` accepts, ``"train"`` first)."""
     from miga_envs.tasks.base import CATEGORIES
 
     if category is not None and category not in CATEGORIES:
@@ -78,9 +80,22 @@ def list_tasks(category: str | None = None, benchmark_only: bool = False) -> lis
                 "benchmark": cls.benchmark,
                 "success_height": cls.success_height,
                 "max_episode_steps": cls.max_episode_steps,
+                "variants": list(cls.variant_names()),
             }
         )
     return out
+
+
+def list_variants(task: str | None = None) -> dict[str, dict[str, str]]:
+    """Task name -> {variant name -> its objects in words}, for every registered task (or the one
+    named). ``"train"`` (the training objects, the default) comes first; ``"novel"`` is the
+    zero-shot variant: new objects sharing the training objects' functional attributes."""
+    if task is not None and task not in TASKS:
+        raise ValueError(f"unknown task {task!r}; registered tasks: {', '.join(sorted(TASKS)) or '(none)'}")
+    classes = [TASKS[task]] if task is not None else list(TASKS.values())
+    return {
+        cls.name: {v: cls.variant_descriptions.get(v, "") for v in cls.variant_names()} for cls in classes
+    }
 
 
 def get_task_class(name: str) -> type[Task]:

@@ -126,3 +126,25 @@ def test_declared_vocabulary_reaches_the_gvla_step_and_maps_by_name():
     bare = PolicyProcessorPipeline(steps=[MigaGripperIdsStep()])(dict(ids))
     with pytest.raises(GripperVocabularyError, match="declares no vocabulary"):
         step(batch_to_transition(bare))
+
+
+def test_variant_reaches_the_envs_and_unknown_variant_is_refused():
+    """``--env.variant`` is passed to ``gym.make``: the envs lerobot-eval builds carry it."""
+    from lerobot_gvla.env_config import MigaEnvConfigError, _make_env
+
+    default = MigaEnvConfig(task="FlatCan", obs_type="state")
+    assert default.gym_kwargs["variant"] == "train"
+    cfg = MigaEnvConfig(task="FlatCan", obs_type="state", variant="novel")
+    task, platform, gripper = cfg.cells()[0]
+    env = _make_env(task["id"], {**cfg.gym_kwargs, "platform": platform, "gripper": gripper}, None)()
+    try:
+        assert env.unwrapped.variant == "novel"
+        assert env.unwrapped.task_def.RADIUS != type(env.unwrapped.task_def).RADIUS  # novel objects
+    finally:
+        env.close()
+    with pytest.raises(
+        MigaEnvConfigError, match=r"--env.variant='unseen'.*valid for --env.task='FlatCan': novel, train"
+    ):
+        MigaEnvConfig(task="FlatCan", obs_type="state", variant="unseen")
+    with pytest.raises(MigaEnvConfigError, match=r"tasks \['Minimal'\] have no such object variant.*train"):
+        MigaEnvConfig(task="Minimal", obs_type="state", variant="novel")

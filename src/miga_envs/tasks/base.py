@@ -23,7 +23,7 @@ from __future__ import annotations
 import string
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar, Protocol
+from typing import Any, ClassVar, Protocol
 
 import mujoco
 import numpy as np
@@ -49,6 +49,8 @@ class BoundScene(Protocol):
 
 
 CATEGORIES = ("flat", "stacked", "constrained", "semantic")
+#: the object variant every task has: the training objects (the default of ``variant=``)
+TRAIN_VARIANT = "train"
 
 
 @dataclass(frozen=True)
@@ -97,10 +99,22 @@ class Task:
     tabletop_platforms: ClassVar[tuple[str, ...]] = ()
     #: False for development scenes (``Minimal``) that are not part of the benchmark
     benchmark: ClassVar[bool] = True
+    #: object variants besides :data:`TRAIN_VARIANT` (the training objects): variant name -> the
+    #: values it gives the task's object parameters (upper-case class attributes such as
+    #: ``CASE_HALF`` or ``MASS``), set on the instance before :meth:`build`. ``"novel"`` is the
+    #: zero-shot variant: new objects with the functional attributes of the training ones.
+    variants: ClassVar[dict[str, dict[str, Any]]] = {}
+    #: variant name -> its objects in words (``"train"`` included), for :func:`list_variants`
+    variant_descriptions: ClassVar[dict[str, str]] = {}
 
-    def __init__(self, **options) -> None:
+    def __init__(self, variant: str = TRAIN_VARIANT, **options) -> None:
         if options:
             raise TypeError(f"task {self.name!r} takes no options, got {sorted(options)}")
+        self.check_variant(variant)
+        #: the object variant of this instance (:meth:`variant_names`)
+        self.variant = variant
+        for key, value in self.variants.get(variant, {}).items():
+            setattr(self, key, value)
         self.objects: dict[str, FreeObject] = {}
         self.scene: BoundScene | None = None
         self.contacts: GripperContacts | None = None
@@ -122,6 +136,41 @@ class Task:
     @classmethod
     def gym_id(cls) -> str:
         return f"miga/{cls.name}-v{cls.version}"
+
+    @classmethod
+    def variant_names(cls) -> tuple[str, ...]:
+        """The task's object variants: ``"train"`` first, then :attr:`variants` in order."""
+        return (TRAIN_VARIANT, *cls.variants)
+
+    @classmethod
+    def check_variant(cls, variant: str) -> None:
+        """``ValueError`` naming the valid variants unless ``variant`` is one of the task's."""
+        if not isinstance(variant, str) or variant not in cls.variant_names():
+            raise ValueError(
+                f"task {cls.name!r} has no object variant {variant!r}; valid variants: "
+                f"{', '.join(cls.variant_names())}"
+            )
+
+    @classmethod
+    def check_variants(cls) -> None:
+        """Refuse a malformed :attr:`variants` table (``ValueError``): ``"train"`` is implicit,
+        and every override must name an existing upper-case object parameter of the class."""
+        if TRAIN_VARIANT in cls.variants:
+            raise ValueError(
+                f"task {cls.name!r}: 'train' is the implicit variant; do not list it in `variants`"
+            )
+        for name, overrides in cls.variants.items():
+            if not isinstance(name, str) or not name.isidentifier():
+                raise ValueError(f"task {cls.name!r}: variant name {name!r} must be an identifier")
+            bad = [k for k in overrides if not (k.isupper() and hasattr(cls, k))]
+            if bad:
+                raise ValueError(
+                    f"task {cls.name!r}: variant {name!r} overrides {bad}, which are not upper-case "
+                    "object parameters (class attributes) of the task"
+                )
+        unknown = [k for k in cls.variant_descriptions if k not in cls.variant_names()]
+        if unknown:
+            raise ValueError(f"task {cls.name!r}: variant_descriptions name unknown variants {unknown}")
 
     @classmethod
     def check_language(cls) -> None:
@@ -373,6 +422,7 @@ __all__ = [
     "CATEGORIES",
     "CONTACT_SOLIMP",
     "CONTACT_SOLREF",
+    "TRAIN_VARIANT",
     "BoundScene",
     "FreeObject",
     "LiftHoldTask",

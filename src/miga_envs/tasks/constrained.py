@@ -80,6 +80,25 @@ class WallSlot(LiftHoldTask):
     WALL_HALF_THICK = 0.006
     #: walls reach this far past each end of the box (m)
     WALL_OVERHANG = 0.025
+    #: object parameters (the ``novel`` variant overrides them): the box's half-size ranges
+    #: (across, along, height), mass range, colour, friction
+    BOX_HALF = ((0.025, 0.030), (0.080, 0.090), (0.020, 0.025))
+    BOX_MASS = (0.10, 0.25)
+    BOX_RGBA = (0.9, 0.55, 0.1, 1.0)
+    BOX_FRICTION = (1.0, 0.005, 0.0001)
+    variants = {
+        "novel": {
+            "BOX_HALF": ((0.022, 0.025), (0.082, 0.092), (0.023, 0.027)),
+            "BOX_MASS": (0.20, 0.32),
+            "BOX_RGBA": (0.25, 0.45, 0.8, 1.0),
+            "BOX_FRICTION": (0.8, 0.005, 0.0001),
+        }
+    }
+    variant_descriptions = {
+        "train": "an orange long box: 5-6 cm across, 16-18 cm along, 4-5 cm high, 0.10-0.25 kg, friction 1.0",
+        "novel": "a narrower, taller blue box: 4.4-5 cm across, 16.4-18.4 cm along, 4.6-5.4 cm high, "
+        "0.20-0.32 kg, friction 0.8",
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.top_z = layout.table_top_z
@@ -98,7 +117,8 @@ class WallSlot(LiftHoldTask):
             (0.027, 0.085, 0.022),
             0.25,
             (c[0], c[1], self.top_z + 0.03),
-            rgba=(0.9, 0.55, 0.1, 1.0),
+            rgba=self.BOX_RGBA,
+            friction=self.BOX_FRICTION,
         )
 
     def bind(self, model: mujoco.MjModel, scene) -> None:
@@ -111,8 +131,8 @@ class WallSlot(LiftHoldTask):
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         center = np.array([0.5 + rng.uniform(-0.03, 0.03), rng.uniform(-0.04, 0.04)])
         yaw = rng.uniform(-0.2, 0.2)
-        half = np.array([rng.uniform(0.025, 0.030), rng.uniform(0.080, 0.090), rng.uniform(0.020, 0.025)])
-        mass = rng.uniform(0.10, 0.25)
+        half = np.array([rng.uniform(*r) for r in self.BOX_HALF])
+        mass = rng.uniform(*self.BOX_MASS)
         clearance = rng.uniform(0.006, 0.010)
         offset = rng.uniform(-0.01, 0.01)
         wall_h = 2 * half[2] + rng.uniform(0.006, 0.010)
@@ -195,6 +215,24 @@ class NarrowBin(LiftHoldTask):
     }
 
     WALL_HALF_THICK = 0.006
+    #: object parameters (the ``novel`` variant overrides them): the box's half-size ranges
+    #: (short axis, long axis, height), mass range, colour, friction
+    BOX_HALF = ((0.028, 0.032), (0.030, 0.034), (0.030, 0.040))
+    BOX_MASS = (0.08, 0.22)
+    BOX_RGBA = (0.85, 0.2, 0.15, 1.0)
+    BOX_FRICTION = (1.0, 0.005, 0.0001)
+    variants = {
+        "novel": {
+            "BOX_HALF": ((0.024, 0.027), (0.026, 0.029), (0.036, 0.044)),
+            "BOX_MASS": (0.15, 0.28),
+            "BOX_RGBA": (0.9, 0.75, 0.2, 1.0),
+            "BOX_FRICTION": (0.8, 0.005, 0.0001),
+        }
+    }
+    variant_descriptions = {
+        "train": "a red box: 5.6-6.4 (short axis) x 6-6.8 (long axis) x 6-8 cm, 0.08-0.22 kg, friction 1.0",
+        "novel": "a slimmer, taller yellow box: 4.8-5.4 x 5.2-5.8 x 7.2-8.8 cm, 0.15-0.28 kg, friction 0.8",
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.top_z = layout.table_top_z
@@ -210,7 +248,8 @@ class NarrowBin(LiftHoldTask):
             (0.03, 0.023, 0.035),
             0.2,
             (c[0], c[1], self.top_z + 0.04),
-            rgba=(0.85, 0.2, 0.15, 1.0),
+            rgba=self.BOX_RGBA,
+            friction=self.BOX_FRICTION,
         )
 
     def bind(self, model: mujoco.MjModel, scene) -> None:
@@ -224,8 +263,8 @@ class NarrowBin(LiftHoldTask):
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         center = np.array([0.5 + rng.uniform(-0.03, 0.03), rng.uniform(-0.05, 0.05)])
         yaw = rng.uniform(-0.3, 0.3)
-        half = np.array([rng.uniform(0.028, 0.032), rng.uniform(0.030, 0.034), rng.uniform(0.030, 0.040)])
-        mass = rng.uniform(0.08, 0.22)
+        half = np.array([rng.uniform(*r) for r in self.BOX_HALF])
+        mass = rng.uniform(*self.BOX_MASS)
         side_gap = rng.uniform(0.007, 0.010)
         end_gap = rng.uniform(0.050, 0.055)
         wall_h = 2 * half[2] - rng.uniform(0.0, 0.010)
@@ -312,6 +351,24 @@ class LowShelf(LiftHoldTask):
 
     BOARD_HALF = (0.10, 0.15, 0.008)
     POST_HALF = (0.02, 0.01)
+    #: object parameters (the ``novel`` variant overrides them): the box's half-size ranges
+    #: (x, y, height), mass range, colour, friction
+    BOX_HALF = ((0.020, 0.025), (0.020, 0.025), (0.030, 0.035))
+    BOX_MASS = (0.08, 0.22)
+    BOX_RGBA = (0.2, 0.6, 0.3, 1.0)
+    BOX_FRICTION = (1.0, 0.005, 0.0001)
+    variants = {
+        "novel": {
+            "BOX_HALF": ((0.018, 0.021), (0.018, 0.021), (0.036, 0.041)),
+            "BOX_MASS": (0.15, 0.28),
+            "BOX_RGBA": (0.75, 0.3, 0.65, 1.0),
+            "BOX_FRICTION": (0.8, 0.005, 0.0001),
+        }
+    }
+    variant_descriptions = {
+        "train": "a green box: 4-5 x 4-5 x 6-7 cm, 0.08-0.22 kg, friction 1.0",
+        "novel": "a slimmer, taller purple box: 3.6-4.2 x 3.6-4.2 x 7.2-8.2 cm, 0.15-0.28 kg, friction 0.8",
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.top_z = layout.table_top_z
@@ -330,7 +387,8 @@ class LowShelf(LiftHoldTask):
             (0.022, 0.022, 0.032),
             0.2,
             (c[0], c[1], self.top_z + 0.04),
-            rgba=(0.2, 0.6, 0.3, 1.0),
+            rgba=self.BOX_RGBA,
+            friction=self.BOX_FRICTION,
         )
 
     def bind(self, model: mujoco.MjModel, scene) -> None:
@@ -347,8 +405,8 @@ class LowShelf(LiftHoldTask):
         shelf_yaw = side * math.pi / 2 + rng.uniform(-0.15, 0.15)
         obj_x = rng.uniform(0.47, 0.53)
         front_off = rng.uniform(0.01, 0.05)
-        half = np.array([rng.uniform(0.020, 0.025), rng.uniform(0.020, 0.025), rng.uniform(0.030, 0.035)])
-        mass = rng.uniform(0.08, 0.22)
+        half = np.array([rng.uniform(*r) for r in self.BOX_HALF])
+        mass = rng.uniform(*self.BOX_MASS)
         yaw = shelf_yaw + rng.uniform(-0.15, 0.15)
         depth = rng.uniform(0.02, 0.04)
         lateral = rng.uniform(-0.01, 0.01)

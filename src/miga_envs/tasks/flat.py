@@ -107,7 +107,24 @@ class FlatCase(LiftHoldTask):
     STAND_CENTER = (0.46, 0.0)
     STAND_HALF = (0.15, 0.11)
     STAND_HEIGHT = 0.15
+    #: object parameters (the ``novel`` variant overrides them): mean half sizes, mass range,
+    #: colour, friction
     CASE_HALF = (0.097, 0.081, 0.0075)
+    CASE_MASS = (0.10, 0.18)
+    CASE_RGBA = (0.15, 0.3, 0.75, 1.0)
+    CASE_FRICTION = (0.8, 0.005, 0.0001)
+    variants = {
+        "novel": {
+            "CASE_HALF": (0.0915, 0.0805, 0.0085),
+            "CASE_MASS": (0.16, 0.26),
+            "CASE_RGBA": (0.1, 0.1, 0.12, 1.0),
+            "CASE_FRICTION": (0.65, 0.005, 0.0001),
+        }
+    }
+    variant_descriptions = {
+        "train": "a blue DVD case: 18.4-20.4 x 15.7-16.7 x 1.3-1.7 cm, 0.10-0.18 kg, friction 0.8",
+        "novel": "a black game case: 17.3-19.3 x 15.6-16.6 x 1.5-1.9 cm, 0.16-0.26 kg, friction 0.65",
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.layout = layout
@@ -123,8 +140,8 @@ class FlatCase(LiftHoldTask):
             self.CASE_HALF,
             0.18,
             (*self.STAND_CENTER, top + self.CASE_HALF[2]),
-            rgba=(0.15, 0.3, 0.75, 1.0),
-            friction=(0.8, 0.005, 0.0001),
+            rgba=self.CASE_RGBA,
+            friction=self.CASE_FRICTION,
             solref=SOFT_SOLREF,
         )
         self.half_size = np.array(self.CASE_HALF)
@@ -143,7 +160,7 @@ class FlatCase(LiftHoldTask):
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         half = np.array(self.CASE_HALF) + rng.uniform(-1, 1, 3) * np.array([0.005, 0.0025, 0.001])
-        mass = float(rng.uniform(0.10, 0.18))
+        mass = float(rng.uniform(*self.CASE_MASS))
         yaw = float(rng.uniform(-1, 1) * math.radians(10))
         side = 1.0 if rng.uniform() < 0.5 else -1.0
         inset = float(rng.uniform(0.015, 0.04))
@@ -218,8 +235,25 @@ class FlatBall(LiftHoldTask):
     hold_steps = 10
     max_episode_steps = 160
     target = "ball"
-    RADIUS = (0.031, 0.034)
     N_COASTERS = 3
+    #: object parameters (the ``novel`` variant overrides them): radius and mass ranges,
+    #: colour, friction
+    RADIUS = (0.031, 0.034)
+    MASS = (0.04, 0.09)
+    BALL_RGBA = (0.95, 0.85, 0.2, 1.0)
+    BALL_FRICTION = (1.0, 0.005, 0.0005)
+    variants = {
+        "novel": {
+            "RADIUS": (0.0275, 0.030),
+            "MASS": (0.08, 0.13),
+            "BALL_RGBA": (0.9, 0.35, 0.55, 1.0),
+            "BALL_FRICTION": (0.8, 0.005, 0.0005),
+        }
+    }
+    variant_descriptions = {
+        "train": "a yellow felt tennis ball: radius 3.1-3.4 cm, 0.04-0.09 kg, friction 1.0",
+        "novel": "a smaller, heavier pink felt ball: radius 2.75-3.0 cm, 0.08-0.13 kg, friction 0.8",
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.center = layout.workspace_center
@@ -233,8 +267,8 @@ class FlatBall(LiftHoldTask):
             (r, 0, 0),
             0.06,
             self.center + np.array([0, 0, r]),
-            rgba=(0.95, 0.85, 0.2, 1.0),
-            friction=(1.0, 0.005, 0.0005),
+            rgba=self.BALL_RGBA,
+            friction=self.BALL_FRICTION,
         )
         for i in range(self.N_COASTERS):
             add_free_geom(
@@ -260,7 +294,7 @@ class FlatBall(LiftHoldTask):
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         r = float(rng.uniform(*self.RADIUS))
-        mass = float(rng.uniform(0.04, 0.09))
+        mass = float(rng.uniform(*self.MASS))
         xy = self.center[:2] + rng.uniform(-0.04, 0.04, 2)
         ball = self.objects["ball"]
         set_sphere(model, ball, r, mass)
@@ -343,6 +377,26 @@ class FlatCan(LiftHoldTask):
     hold_steps = 10
     max_episode_steps = 160
     target = "can"
+    #: object parameters (the ``novel`` variant overrides them): radius, half length and mass
+    #: ranges, colour, friction
+    RADIUS = (0.030, 0.034)
+    HALF_LENGTH = (0.06, 0.075)
+    MASS = (0.15, 0.35)
+    CAN_RGBA = (0.75, 0.1, 0.12, 1.0)
+    CAN_FRICTION = (1.0, 0.005, 0.002)
+    variants = {
+        "novel": {
+            "RADIUS": (0.028, 0.0305),
+            "HALF_LENGTH": (0.078, 0.085),
+            "MASS": (0.25, 0.40),
+            "CAN_RGBA": (0.75, 0.78, 0.82, 1.0),
+            "CAN_FRICTION": (0.8, 0.005, 0.002),
+        }
+    }
+    variant_descriptions = {
+        "train": "a red can: radius 3.0-3.4 cm, 12-15 cm long, 0.15-0.35 kg, friction 1.0",
+        "novel": "a slim silver energy-drink can: radius 2.8-3.05 cm, 15.6-17 cm long, 0.25-0.40 kg, friction 0.8",
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.center = layout.workspace_center
@@ -357,14 +411,14 @@ class FlatCan(LiftHoldTask):
             (self.radius, self.half_length, 0),
             0.25,
             self.center + np.array([0, 0, self.radius]),
-            rgba=(0.75, 0.1, 0.12, 1.0),
+            rgba=self.CAN_RGBA,
         )
 
     def bind(self, model: mujoco.MjModel, scene) -> None:
         super().bind(model, scene)
         g = int(self.objects["can"].geom_ids[0])
         model.geom_condim[g] = 6  # rolling friction: a lying can does not roll away on a nudge
-        model.geom_friction[g] = (1.0, 0.005, 0.002)
+        model.geom_friction[g] = self.CAN_FRICTION
 
     def axis(self, data: mujoco.MjData) -> np.ndarray:
         """The can's axis (unit, world frame)."""
@@ -374,9 +428,9 @@ class FlatCan(LiftHoldTask):
         return m.reshape(3, 3)[:, 2]
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
-        r = float(rng.uniform(0.030, 0.034))
-        hl = float(rng.uniform(0.06, 0.075))
-        mass = float(rng.uniform(0.15, 0.35))
+        r = float(rng.uniform(*self.RADIUS))
+        hl = float(rng.uniform(*self.HALF_LENGTH))
+        mass = float(rng.uniform(*self.MASS))
         yaw = float(rng.uniform(-1, 1) * math.radians(60))
         xy = self.center[:2] + rng.uniform(-0.04, 0.04, 2)
         can = self.objects["can"]

@@ -78,6 +78,27 @@ class UprightCup(LiftHoldTask):
     target = "cup"
     tilt_limit_deg = 15.0
     RIM_HALF = 0.0125
+    #: object parameters (the ``novel`` variant overrides them): radius, body-height and filled
+    #: mass ranges, body colour, friction of body and rim
+    RADIUS = (0.028, 0.032)
+    BODY_HEIGHT = (0.070, 0.085)
+    MASS = (0.20, 0.35)
+    BODY_RGBA = (0.2, 0.45, 0.8, 1.0)
+    CUP_FRICTION = (1.0, 0.005, 0.0001)
+    variants = {
+        "novel": {
+            "RADIUS": (0.025, 0.0275),
+            "BODY_HEIGHT": (0.064, 0.072),
+            "MASS": (0.15, 0.25),
+            "BODY_RGBA": (0.8, 0.35, 0.2, 1.0),
+            "CUP_FRICTION": (0.8, 0.005, 0.0001),
+        }
+    }
+    variant_descriptions = {
+        "train": "a blue mug: radius 2.8-3.2 cm, body 7-8.5 cm + 2.5 cm rim, filled 0.20-0.35 kg, friction 1.0",
+        "novel": "a slimmer, shorter terracotta mug: radius 2.5-2.75 cm, body 6.4-7.2 cm + 2.5 cm rim, "
+        "filled 0.15-0.25 kg, friction 0.8",
+    }
     instruction_templates = (
         "lift the full mug by its body, keeping it upright and away from the rim",
         "pick up the filled mug without spilling and without touching its rim",
@@ -92,7 +113,9 @@ class UprightCup(LiftHoldTask):
         self.top_z = layout.table_top_z
         c = layout.workspace_center
         body = add_free_body(self, spec, "cup", (c[0], c[1], self.top_z))
-        add_object_geom(body, "cup_body", CYLINDER, (0.03, 0.04), (0, 0, 0.04), 0.2, (0.2, 0.45, 0.8, 1.0))
+        add_object_geom(
+            body, "cup_body", CYLINDER, (0.03, 0.04), (0, 0, 0.04), 0.2, self.BODY_RGBA, self.CUP_FRICTION
+        )
         add_object_geom(
             body,
             "cup_rim",
@@ -101,6 +124,7 @@ class UprightCup(LiftHoldTask):
             (0, 0, 0.08 + self.RIM_HALF),
             0.02,
             (0.95, 0.95, 0.95, 1.0),
+            self.CUP_FRICTION,
         )
         body.add_geom(
             name="cup_liquid",
@@ -123,9 +147,9 @@ class UprightCup(LiftHoldTask):
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         xy = np.array([0.5 + rng.uniform(-0.04, 0.04), rng.uniform(-0.05, 0.05)])
         yaw = rng.uniform(-math.pi, math.pi)
-        r = rng.uniform(0.028, 0.032)
-        hb = rng.uniform(0.070, 0.085) / 2  # body half height
-        mass = rng.uniform(0.20, 0.35)
+        r = rng.uniform(*self.RADIUS)
+        hb = rng.uniform(*self.BODY_HEIGHT) / 2  # body half height
+        mass = rng.uniform(*self.MASS)
         rh = self.RIM_HALF
         self.radius, self.body_half_height, self.height = r, hb, 2 * hb + 2 * rh
         set_cylinder_size(model, self.body_geom, r, hb)
@@ -206,6 +230,35 @@ class ToolHandle(LiftHoldTask):
     max_episode_steps = 250
     hold_steps = 10
     target = "tool"
+    #: object parameters (the ``novel`` variant overrides them): handle half-size ranges (length,
+    #: width, thickness), head half-size ranges (across, height; its half length is fixed at
+    #: ``HEAD_HALF_LENGTH``), handle and head mass ranges, colours, handle friction
+    HANDLE_HALF = ((0.08, 0.10), (0.017, 0.020), (0.011, 0.014))
+    HEAD_HALF_LENGTH = 0.022
+    HEAD_HALF = ((0.040, 0.050), (0.020, 0.024))
+    HANDLE_MASS = (0.06, 0.10)
+    HEAD_MASS = (0.20, 0.35)
+    HANDLE_RGBA = (0.72, 0.52, 0.3, 1.0)
+    HEAD_RGBA = (0.35, 0.37, 0.4, 1.0)
+    HANDLE_FRICTION = (1.0, 0.005, 0.0001)
+    variants = {
+        "novel": {
+            "HANDLE_HALF": ((0.095, 0.11), (0.0165, 0.0185), (0.013, 0.016)),
+            "HEAD_HALF_LENGTH": 0.026,
+            "HEAD_HALF": ((0.034, 0.040), (0.024, 0.028)),
+            "HANDLE_MASS": (0.04, 0.08),
+            "HEAD_MASS": (0.15, 0.25),
+            "HANDLE_RGBA": (0.15, 0.15, 0.15, 1.0),
+            "HEAD_RGBA": (0.65, 0.2, 0.15, 1.0),
+            "HANDLE_FRICTION": (0.85, 0.005, 0.0001),
+        }
+    }
+    variant_descriptions = {
+        "train": "a hammer: wooden handle 16-20 x 3.4-4.0 x 2.2-2.8 cm (0.06-0.10 kg), steel head "
+        "4.4 x 8-10 x 4.0-4.8 cm (0.20-0.35 kg), handle friction 1.0",
+        "novel": "a mallet: longer black rubber-grip handle 19-22 x 3.3-3.7 x 2.6-3.2 cm (0.04-0.08 kg), "
+        "red head 5.2 x 6.8-8 x 4.8-5.6 cm (0.15-0.25 kg), handle friction 0.85",
+    }
     instruction_templates = (
         "pick up the hammer by its handle",
         "lift the tool holding only its handle, not its head",
@@ -223,11 +276,16 @@ class ToolHandle(LiftHoldTask):
         c = layout.workspace_center
         body = add_free_body(self, spec, "tool", (c[0], c[1], self.top_z + 0.02))
         add_object_geom(
-            body, "tool_handle", BOX, (0.09, 0.018, 0.012), (0, 0, 0), 0.08, (0.72, 0.52, 0.3, 1.0)
+            body,
+            "tool_handle",
+            BOX,
+            (0.09, 0.018, 0.012),
+            (0, 0, 0),
+            0.08,
+            self.HANDLE_RGBA,
+            self.HANDLE_FRICTION,
         )
-        add_object_geom(
-            body, "tool_head", BOX, (0.022, 0.045, 0.022), (0.112, 0, 0.01), 0.3, (0.35, 0.37, 0.4, 1.0)
-        )
+        add_object_geom(body, "tool_head", BOX, (0.022, 0.045, 0.022), (0.112, 0, 0.01), 0.3, self.HEAD_RGBA)
 
     def bind(self, model: mujoco.MjModel, scene) -> None:
         super().bind(model, scene)
@@ -237,9 +295,9 @@ class ToolHandle(LiftHoldTask):
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         xy = np.array([0.5 + rng.uniform(-0.04, 0.04), rng.uniform(-0.06, 0.06)])
         yaw = rng.uniform(-math.pi, math.pi)
-        handle = np.array([rng.uniform(0.08, 0.10), rng.uniform(0.017, 0.020), rng.uniform(0.011, 0.014)])
-        head = np.array([0.022, rng.uniform(0.040, 0.050), rng.uniform(0.020, 0.024)])
-        m_handle, m_head = rng.uniform(0.06, 0.10), rng.uniform(0.20, 0.35)
+        handle = np.array([rng.uniform(*r) for r in self.HANDLE_HALF])
+        head = np.array([self.HEAD_HALF_LENGTH, *(rng.uniform(*r) for r in self.HEAD_HALF)])
+        m_handle, m_head = rng.uniform(*self.HANDLE_MASS), rng.uniform(*self.HEAD_MASS)
         head_pos = np.array([handle[0] + head[0], 0.0, head[2] - handle[2]])  # bottoms flush
         self.handle_half, self.head_half, self.head_pos = handle, head, head_pos
         set_box_half_size(model, self.handle_geom, handle)
@@ -308,6 +366,27 @@ class FragileBox(LiftHoldTask):
     max_episode_steps = 250
     hold_steps = 10
     target = "fragile"
+    #: object parameters (the ``novel`` variant overrides them): the fragile box's half-size
+    #: ranges (x, y, z), mass range, crush-force range (N), colour, friction
+    FRAGILE_HALF = ((0.020, 0.024), (0.020, 0.024), (0.022, 0.028))
+    FRAGILE_MASS = (0.04, 0.10)
+    CRUSH_FORCE = (35.0, 40.0)
+    FRAGILE_RGBA = (0.97, 0.88, 0.55, 1.0)
+    FRAGILE_FRICTION = (1.0, 0.005, 0.0001)
+    variants = {
+        "novel": {
+            "FRAGILE_HALF": ((0.017, 0.020), (0.017, 0.020), (0.028, 0.033)),
+            "FRAGILE_MASS": (0.03, 0.07),
+            "CRUSH_FORCE": (36.0, 41.0),
+            "FRAGILE_RGBA": (0.75, 0.88, 0.97, 1.0),
+            "FRAGILE_FRICTION": (0.85, 0.005, 0.0001),
+        }
+    }
+    variant_descriptions = {
+        "train": "a pale-yellow egg box: 4-4.8 x 4-4.8 x 4.4-5.6 cm, 0.04-0.10 kg, crush force 35-40 N, friction 1.0",
+        "novel": "a slimmer, taller pale-blue pastry box: 3.4-4 x 3.4-4 x 5.6-6.6 cm, 0.03-0.07 kg, "
+        "crush force 36-41 N, friction 0.85",
+    }
     instruction_templates = (
         "gently pick up the fragile egg box without crushing it",
         "lift the fragile box gently, do not squeeze it",
@@ -329,7 +408,8 @@ class FragileBox(LiftHoldTask):
             (0.022, 0.022, 0.025),
             0.06,
             (c[0], c[1], self.top_z + 0.03),
-            rgba=(0.97, 0.88, 0.55, 1.0),
+            rgba=self.FRAGILE_RGBA,
+            friction=self.FRAGILE_FRICTION,
         )
         self.add_free_box(
             spec,
@@ -343,9 +423,9 @@ class FragileBox(LiftHoldTask):
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         xy = np.array([0.5 + rng.uniform(-0.04, 0.04), rng.uniform(-0.05, 0.05)])
         yaw = rng.uniform(-math.pi / 4, math.pi / 4)
-        half = np.array([rng.uniform(0.020, 0.024), rng.uniform(0.020, 0.024), rng.uniform(0.022, 0.028)])
-        mass = rng.uniform(0.04, 0.10)
-        self.crush_force = float(rng.uniform(35.0, 40.0))
+        half = np.array([rng.uniform(*r) for r in self.FRAGILE_HALF])
+        mass = rng.uniform(*self.FRAGILE_MASS)
+        self.crush_force = float(rng.uniform(*self.CRUSH_FORCE))
         side = 1.0 if rng.uniform() < 0.5 else -1.0
         gap = rng.uniform(0.11, 0.14)
         d_yaw = rng.uniform(-math.pi / 4, math.pi / 4)

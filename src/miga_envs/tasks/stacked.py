@@ -100,6 +100,24 @@ class StackTop(_StaysPut, LiftHoldTask):
     target = "top"
     BOTTOM = (0.07, 0.07, 0.025)
     MIDDLE = (0.05, 0.05, 0.025)
+    #: object parameters (the ``novel`` variant overrides them): the top box's half-size ranges
+    #: (narrow, long, height), mass range, colour, friction
+    TOP_HALF = ((0.022, 0.026), (0.0325, 0.0375), (0.0225, 0.0275))
+    TOP_MASS = (0.08, 0.2)
+    TOP_RGBA = (0.85, 0.25, 0.15, 1.0)
+    TOP_FRICTION = (1.0, 0.005, 0.0001)
+    variants = {
+        "novel": {
+            "TOP_HALF": ((0.019, 0.0215), (0.028, 0.032), (0.028, 0.032)),
+            "TOP_MASS": (0.05, 0.12),
+            "TOP_RGBA": (0.2, 0.65, 0.35, 1.0),
+            "TOP_FRICTION": (0.8, 0.005, 0.0001),
+        }
+    }
+    variant_descriptions = {
+        "train": "a red top box: 4.4-5.2 x 6.5-7.5 x 4.5-5.5 cm, 0.08-0.2 kg, friction 1.0",
+        "novel": "a taller, narrower green top box: 3.8-4.3 x 5.6-6.4 x 5.6-6.4 cm, 0.05-0.12 kg, friction 0.8",
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         self.center = layout.workspace_center
@@ -134,7 +152,8 @@ class StackTop(_StaysPut, LiftHoldTask):
             self.top_half,
             0.15,
             self.center + np.array([0, 0, 0.1 + self.top_half[2]]),
-            rgba=(0.85, 0.25, 0.15, 1.0),
+            rgba=self.TOP_RGBA,
+            friction=self.TOP_FRICTION,
         )
         self.middle_top_z = z + 2 * self.BOTTOM[2] + 2 * self.MIDDLE[2]
 
@@ -149,8 +168,8 @@ class StackTop(_StaysPut, LiftHoldTask):
         self.objects["middle"].set_pose(data, (*xy, z + self.MIDDLE[2] + 0.001), yaw_quat(ym))
         z += 2 * self.MIDDLE[2]
         self.middle_top_z = z
-        half = np.array([rng.uniform(0.022, 0.026), rng.uniform(0.0325, 0.0375), rng.uniform(0.0225, 0.0275)])
-        mass = float(rng.uniform(0.08, 0.2))
+        half = np.array([rng.uniform(*r) for r in self.TOP_HALF])
+        mass = float(rng.uniform(*self.TOP_MASS))
         top = self.objects["top"]
         set_box(model, top, half, mass)
         self.top_half = half
@@ -224,7 +243,24 @@ class StackedBooks(_StaysPut, LiftHoldTask):
     STAND_HALF = (0.12, 0.06)
     STAND_HEIGHT = 0.10
     LOWER_HALF = (0.105, 0.075, 0.015)
+    #: object parameters (the ``novel`` variant overrides them): the top book's mean half sizes,
+    #: mass range, colour, friction
     BOOK_HALF = (0.10, 0.0725, 0.0125)
+    BOOK_MASS = (0.12, 0.22)
+    BOOK_RGBA = (0.8, 0.55, 0.15, 1.0)
+    BOOK_FRICTION = (0.5, 0.005, 0.0001)
+    variants = {
+        "novel": {
+            "BOOK_HALF": (0.094, 0.070, 0.0145),
+            "BOOK_MASS": (0.20, 0.30),
+            "BOOK_RGBA": (0.55, 0.15, 0.2, 1.0),
+            "BOOK_FRICTION": (0.45, 0.005, 0.0001),
+        }
+    }
+    variant_descriptions = {
+        "train": "an ochre book: 19-21 x 13.8-15.2 x 2.2-2.8 cm, 0.12-0.22 kg, friction 0.5",
+        "novel": "a thicker, heavier dark-red book: 17.8-19.8 x 13.3-14.7 x 2.6-3.2 cm, 0.20-0.30 kg, friction 0.45",
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         top = layout.table_top_z + self.STAND_HEIGHT
@@ -254,8 +290,8 @@ class StackedBooks(_StaysPut, LiftHoldTask):
             self.BOOK_HALF,
             0.18,
             (*self.STAND_CENTER, z + self.BOOK_HALF[2]),
-            rgba=(0.8, 0.55, 0.15, 1.0),
-            friction=(0.5, 0.005, 0.0001),
+            rgba=self.BOOK_RGBA,
+            friction=self.BOOK_FRICTION,
             solref=SOFT_SOLREF,
         )
         self.half_size = np.array(self.BOOK_HALF)
@@ -296,7 +332,7 @@ class StackedBooks(_StaysPut, LiftHoldTask):
         self.support_edge = (min(e[0] for e in edges), max(e[1] for e in edges))
         self.support_top_z = z
         half = np.array(self.BOOK_HALF) + rng.uniform(-1, 1, 3) * np.array([0.005, 0.0035, 0.0015])
-        mass = float(rng.uniform(0.12, 0.22))
+        mass = float(rng.uniform(*self.BOOK_MASS))
         yaw = float(rng.uniform(-1, 1) * math.radians(8))
         side = 1.0 if rng.uniform() < 0.5 else -1.0
         inset = float(rng.uniform(0.005, 0.03))
@@ -375,6 +411,30 @@ class CoveredBox(LiftHoldTask):
     STAND_HALF = (0.15, 0.11)
     STAND_HEIGHT = 0.15
     BOARD_HALF = (0.10, 0.08, 0.005)
+    #: object parameters (the ``novel`` variant overrides them): the box's half-size ranges
+    #: (x, y, z) and mass range, its colour; the board's mass range, colour and friction
+    BOX_HALF = ((0.023, 0.027), (0.023, 0.027), (0.022, 0.028))
+    BOX_MASS = (0.15, 0.3)
+    BOX_RGBA = (0.85, 0.3, 0.1, 1.0)
+    BOARD_MASS = (0.06, 0.12)
+    BOARD_RGBA = (0.55, 0.6, 0.65, 1.0)
+    BOARD_FRICTION = (0.6, 0.005, 0.0001)
+    variants = {
+        "novel": {
+            "BOX_HALF": ((0.020, 0.023), (0.020, 0.023), (0.026, 0.031)),
+            "BOX_MASS": (0.10, 0.22),
+            "BOX_RGBA": (0.3, 0.3, 0.8, 1.0),
+            "BOARD_MASS": (0.10, 0.16),
+            "BOARD_RGBA": (0.7, 0.55, 0.35, 1.0),
+            "BOARD_FRICTION": (0.7, 0.005, 0.0001),
+        }
+    }
+    variant_descriptions = {
+        "train": "an orange box 4.6-5.4 x 4.6-5.4 x 4.4-5.6 cm (0.15-0.3 kg) under a grey board "
+        "(0.06-0.12 kg, friction 0.6)",
+        "novel": "a taller, slimmer blue box 4.0-4.6 x 4.0-4.6 x 5.2-6.2 cm (0.10-0.22 kg) under a "
+        "heavier wooden board (0.10-0.16 kg, friction 0.7)",
+    }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
         top = layout.table_top_z + self.STAND_HEIGHT
@@ -391,7 +451,7 @@ class CoveredBox(LiftHoldTask):
             self.box_half,
             0.2,
             (*self.STAND_CENTER, top + 0.025),
-            rgba=(0.85, 0.3, 0.1, 1.0),
+            rgba=self.BOX_RGBA,
         )
         add_free_geom(
             self,
@@ -401,8 +461,8 @@ class CoveredBox(LiftHoldTask):
             self.BOARD_HALF,
             0.1,
             (*self.STAND_CENTER, top + 0.055),
-            rgba=(0.55, 0.6, 0.65, 1.0),
-            friction=(0.6, 0.005, 0.0001),
+            rgba=self.BOARD_RGBA,
+            friction=self.BOARD_FRICTION,
             solref=SOFT_SOLREF,
         )
         self.half_size = np.array(self.BOARD_HALF)  # the plate the side grasp handles
@@ -419,9 +479,9 @@ class CoveredBox(LiftHoldTask):
         return self.STAND_CENTER[1] + s * self.STAND_HALF[1]
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
-        half = np.array([rng.uniform(0.023, 0.027), rng.uniform(0.023, 0.027), rng.uniform(0.022, 0.028)])
+        half = np.array([rng.uniform(*r) for r in self.BOX_HALF])
         box = self.objects["box"]
-        set_box(model, box, half, float(rng.uniform(0.15, 0.3)))
+        set_box(model, box, half, float(rng.uniform(*self.BOX_MASS)))
         self.box_half = half
         side = 1.0 if rng.uniform() < 0.5 else -1.0
         self.edge_side = side
@@ -435,7 +495,7 @@ class CoveredBox(LiftHoldTask):
             yaw_quat(float(rng.uniform(-1, 1) * math.radians(20))),
         )
         board = self.objects["board"]
-        set_box(model, board, self.BOARD_HALF, float(rng.uniform(0.06, 0.12)))
+        set_box(model, board, self.BOARD_HALF, float(rng.uniform(*self.BOARD_MASS)))
         bxy = xy + np.array([rng.uniform(-0.01, 0.01), side * rng.uniform(0.005, 0.015)])
         board.set_pose(
             data,
