@@ -99,7 +99,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                 "cells": dict.fromkeys((ARM_LABELS[a] for a in cfg["arms"]), reason),
             }
         )
-    else:  # pragma: no cover - the environments have no variants today
+    else:
         cells = {}
         for arm in cfg["arms"]:
             evals = []

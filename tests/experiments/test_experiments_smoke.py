@@ -137,10 +137,9 @@ MINI_STEPS = {
     "probing": 2
     + (3 + 1) * 3 * 2
     + 4 * 3 * 3,  # 3 tokenizers + no-MoA x (train, analyze); 4 layers x (train, analyze, eval)
-    "adaptation": 1
-    + 2 * 3
-    + 3
-    * (1 + 2 * 3 * 2),  # data; 2 base arms x 3 seeds; 3 scenarios x (data + 2 arms x 3 seeds x (adapt, eval))
+    # data; 2 base arms x 3 seeds; 3 scenarios x (data + 2 arms x 3 seeds x (adapt, eval));
+    # zero-shot: 2 base arms x 3 seeds x eval on the novel object variant
+    "adaptation": 1 + 2 * 3 + 3 * (1 + 2 * 3 * 2) + 2 * 3,
 }
 
 
@@ -288,7 +287,10 @@ def test_adaptation_smoke(smoke):
     assert list(rows) == ["unseen_gripper (StackTop: robotiq_2f85)", "zero-shot novel objects"]
     unseen = rows["unseen_gripper (StackTop: robotiq_2f85)"]
     assert unseen["GVLA"]["n"] == 1 and unseen["gripper-agnostic (none)"]["n"] == 1
-    assert rows["zero-shot novel objects"]["GVLA"].startswith("not available: no novel variants")
+    novel = rows["zero-shot novel objects"]
+    assert novel["GVLA"]["n"] == 1 and novel["gripper-agnostic (none)"]["n"] == 1
+    evals = {s["label"]: s["args"] for s in first["steps"] if s["kind"] == "eval"}
+    assert "--env.variant=novel" in evals["gvla novel seed 0"]
     adapted = {s["label"]: s["args"] for s in first["steps"] if s["kind"] == "train" and "->" in s["label"]}
     assert "--policy.adapt_instances=[robotiq_2f85]" in adapted["gvla -> unseen_gripper seed 0"]
     assert not any(a.startswith("--policy.adapt_instances") for a in adapted["none -> unseen_gripper seed 0"])
