@@ -288,7 +288,7 @@ def test_adaptation_smoke(smoke):
     unseen = rows["unseen_gripper (StackTop: robotiq_2f85)"]
     assert unseen["GVLA"]["n"] == 1 and unseen["gripper-agnostic (none)"]["n"] == 1
     novel = rows["zero-shot novel objects"]
-    assert novel["GVLA"]["n"] == 1 and novel["gripper-agnostic (none)"]["n"] == 1
+    assert novel["GVLA"]["n"] == 2 and novel["gripper-agnostic (none)"]["n"] == 2  # 2 grippers x 1 episode
     evals = {s["label"]: s["args"] for s in first["steps"] if s["kind"] == "eval"}
     assert "--env.variant=novel" in evals["gvla novel seed 0"]
     adapted = {s["label"]: s["args"] for s in first["steps"] if s["kind"] == "train" and "->" in s["label"]}
