@@ -441,9 +441,11 @@ def evaluate(
     task: str,
     grippers: Sequence[str],
     extra: Sequence[str] = (),
+    traces: dict[str, list[dict[str, Any] | None]] | None = None,
 ) -> dict[str, list[bool]] | None:
     """``miga-benchmark`` of ``checkpoint`` on ``task`` x ``grippers`` (the scale's platforms, episodes
-    and step limit); returns cell -> episode successes (None in a dry run)."""
+    and step limit); returns cell -> episode successes (None in a dry run). ``traces``, when given,
+    gains cell -> each episode's rollout trace (``episode_traces`` of eval_info.json)."""
     ev = cfg["eval"]
     args = [
         f"--policy.path={checkpoint}",
@@ -465,7 +467,26 @@ def evaluate(
         return None
     from lerobot_gvla.benchmark.rollup import cell_successes
 
+    if traces is not None:
+        for entry in info.get("per_task", []):
+            traces.setdefault(entry["task_group"], []).extend(entry["metrics"].get("episode_traces") or [])
     return cell_successes(info)
+
+
+def strategy_summary(traces: Mapping[str, Sequence[Mapping[str, Any] | None]]) -> dict[str, dict[str, int]]:
+    """Cell -> how often each contact mode lifted the object in the rollouts (``none``: never lifted).
+
+    The mode is the benchmark trace's ``strategy`` (``pinch`` / ``suction`` / ``envelop`` /
+    ``single_contact``): which of a gripper's strategies a policy executed, read from the physics.
+    """
+    out: dict[str, dict[str, int]] = {}
+    for cell, episodes in traces.items():
+        counts: dict[str, int] = {}
+        for trace in episodes:
+            mode = (trace or {}).get("strategy") or "none"
+            counts[mode] = counts.get(mode, 0) + 1
+        out[cell] = dict(sorted(counts.items()))
+    return out
 
 
 def analyze(

@@ -62,22 +62,36 @@ def table_rows(
 
 
 def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
-    args = common.arg_parser(NAME, __doc__).parse_args(argv)
+    parser = common.arg_parser(NAME, __doc__)
+    parser.add_argument("--backbones", default=None, help="pi05,pi0 (default: the scale's)")
+    args = parser.parse_args(argv)
+    if args.backbones and (unknown := sorted(set(args.backbones.split(",")) - set(BACKBONE_NAMES))):
+        raise common.ExperimentError(f"--backbones {unknown}: valid: {', '.join(BACKBONE_NAMES)}")
     cfg, runner, seeds = common.setup(NAME, args)
+    backbones = args.backbones.split(",") if args.backbones else cfg["backbones"]
     data = common.training_data(runner, cfg)
     results: dict[str, list] = {}
-    for backbone in cfg["backbones"]:
+    strategies: dict[str, dict[str, dict[str, int]]] = {}
+    for backbone in backbones:
         for tokenizer, fmt in ARMS:
             label = fmt.format(b=BACKBONE_NAMES[backbone])
             results[label] = []
+            traces: dict[str, list] = {}
             for seed in seeds:
                 targs = common.train_args(cfg, data, seed, tokenizer=tokenizer, backbone=backbone)
                 ckpt = common.train(runner, f"{label} seed {seed}", targs)
                 results[label].append(
                     common.evaluate(
-                        runner, cfg, f"{label} seed {seed}", ckpt, cfg["eval_task"], cfg["grippers"]
+                        runner,
+                        cfg,
+                        f"{label} seed {seed}",
+                        ckpt,
+                        cfg["eval_task"],
+                        cfg["grippers"],
+                        traces=traces,
                     )
                 )
+            strategies[label] = common.strategy_summary(traces)
     columns, rows = table_rows(results) if not runner.dry_run else ([], [])
     paper = json.loads((common.CONFIG_DIR / f"{NAME}.json").read_text())["paper"]
     table = {
@@ -92,7 +106,14 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
             f"episodes per cell, {cfg['steps']} steps at batch {cfg['batch_size']}, backbone size {cfg['backbone_size']}",
             "category and gripper-type cells: seeds pooled, 95 % Wilson interval, (successes/episodes); "
             "Avg: mean of the category rates, mean +- std over seeds",
+            *(
+                f"{label} rollouts, contact mode that lifted the object: "
+                + "; ".join(f"{cell}: {counts}" for cell, counts in cells.items())
+                for label, cells in strategies.items()
+                if cells
+            ),
         ],
+        "strategies": strategies,
     }
     common.finish(runner, NAME, table, cfg, seeds)
     return table

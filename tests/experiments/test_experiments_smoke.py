@@ -120,6 +120,8 @@ def test_bad_input_is_refused_before_any_step(tmp_path, capsys):
     assert "--scale='huge' is not a scale; valid: smoke, mini, full" in capsys.readouterr().err
     assert table2.main(["--scale=smoke", "--seeds=a,b", *base]) == 2
     assert "--seeds='a,b'" in capsys.readouterr().err
+    assert table2.main(["--scale=smoke", "--backbones=pi05,pi9", *base]) == 2
+    assert "--backbones ['pi9']: valid: pi05, pi0" in capsys.readouterr().err
     assert table3.main(["--scale=smoke", f"--dataset={tmp_path}", *base]) == 2
     assert "not a LeRobot dataset folder" in capsys.readouterr().err
     assert not (tmp_path / "s").exists()
@@ -234,6 +236,12 @@ def test_table2_smoke(smoke):
         assert cells["type:parallel_jaw"]["n"] == 1 and cells["type:suction"]["n"] == 1
         assert 0.0 <= cells["Flat"]["ci95"][0] <= cells["Flat"]["ci95"][1] <= 1.0
     assert [s["kind"] for s in first["steps"]] == ["generate", "train", "eval", "train", "eval"]
+    # which contact mode lifted the object, per cell, from the benchmark's episode traces
+    strategies = json.loads((out / "table2.json").read_text())["strategies"]
+    assert set(strategies) == {"GVLA-pi0.5", "pi0.5"}
+    for cells in strategies.values():
+        assert len(cells) == 2 and all(sum(c.values()) == 1 for c in cells.values())
+        assert set().union(*cells.values()) <= {"none", "pinch", "suction", "envelop", "single_contact"}
 
 
 @pytest.mark.slow  # see SLOW_NOTE
