@@ -6,40 +6,22 @@ trained on the shared training dataset (which has no episode of ``new_task``). P
 demonstrations of ``new_task`` with the scenario's grippers are generated (seed 3); each base
 checkpoint is fine-tuned on them (``--policy.init_from``, the whole network; a gripper unseen in
 training is also named in ``--policy.adapt_instances`` for ``gvla``) and evaluated on ``new_task``
-with those grippers. Zero-shot: the base checkpoints on the training tasks' novel object variants,
-when the environments offer them (``MigaEnv(variant=...)``); otherwise the row says
-"not available: no novel variants".
+with those grippers. Zero-shot: the base checkpoints, untouched, on the evaluation task's ``novel``
+object variant (``--env.variant=novel``), which no training data come from.
 
     python -m experiments.adaptation --scale=mini --seeds=0,1,2
 """
 
 from __future__ import annotations
 
-import inspect
 import sys
 from collections.abc import Sequence
-from dataclasses import fields
 from typing import Any
 
 from experiments import common
 
 NAME = "adaptation"
 ARM_LABELS = {"gvla": "GVLA", "none": "gripper-agnostic (none)"}
-
-
-def novel_variants_reason() -> str | None:
-    """None when novel object variants can be evaluated, else why not (the table's cell text)."""
-    from miga_envs.env import MigaEnv
-
-    if "variant" not in inspect.signature(MigaEnv.__init__).parameters:
-        return "not available: no novel variants (miga_envs.MigaEnv takes no 'variant')"
-    from lerobot_gvla.env_config import MigaEnvConfig
-
-    if "variant" not in {f.name for f in fields(MigaEnvConfig)}:
-        return (
-            "not available: MigaEnv has variants but --env.variant does not exist (lerobot_gvla.env_config)"
-        )
-    return None
 
 
 def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
@@ -91,32 +73,23 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                 evals.append(common.evaluate(runner, cfg, label, adapted, cfg["new_task"], grippers))
             cells[ARM_LABELS[arm]] = common.pool_sr(evals)
         rows.append({"label": f"{scenario} ({cfg['new_task']}: {', '.join(grippers)})", "cells": cells})
-    reason = novel_variants_reason()
-    if reason is not None:
-        rows.append(
-            {
-                "label": "zero-shot novel objects",
-                "cells": dict.fromkeys((ARM_LABELS[a] for a in cfg["arms"]), reason),
-            }
-        )
-    else:
-        cells = {}
-        for arm in cfg["arms"]:
-            evals = []
-            for seed, ckpt in base[arm]:
-                evals.append(
-                    common.evaluate(
-                        runner,
-                        cfg,
-                        f"{arm} novel seed {seed}",
-                        ckpt,
-                        cfg["eval_task"],
-                        cfg["grippers"],
-                        extra=["--env.variant=novel"],
-                    )
+    cells = {}
+    for arm in cfg["arms"]:
+        evals = []
+        for seed, ckpt in base[arm]:
+            evals.append(
+                common.evaluate(
+                    runner,
+                    cfg,
+                    f"{arm} novel seed {seed}",
+                    ckpt,
+                    cfg["eval_task"],
+                    cfg["grippers"],
+                    extra=["--env.variant=novel"],
                 )
-            cells[ARM_LABELS[arm]] = common.pool_sr(evals)
-        rows.append({"label": "zero-shot novel objects", "cells": cells})
+            )
+        cells[ARM_LABELS[arm]] = common.pool_sr(evals)
+    rows.append({"label": "zero-shot novel objects", "cells": cells})
     table = {
         "title": f"Adaptation: SR (%) after {cfg['adapt_steps']} fine-tuning steps on {cfg['few_shot_episodes']} demonstrations per cell",
         "columns": [ARM_LABELS[a] for a in cfg["arms"]],
