@@ -1,6 +1,16 @@
-"""What the tests that run LeRobot's console scripts share: the tiny gvla flags of ``lerobot-train``."""
+"""What the tests that run LeRobot's console scripts share: the tiny gvla flags of ``lerobot-train``
+and a runner of the venv's console scripts."""
 
 from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+#: the venv's console scripts (lerobot-train, miga-*, ...) sit beside its interpreter
+BIN = Path(sys.executable).parent
 
 #: a gvla small enough that a few ``lerobot-train`` steps take seconds on a CPU (8 query heads:
 #: LeRobot's joint attention assumes them; head_dim = width / 8)
@@ -19,3 +29,13 @@ TINY_GVLA_ARGS: tuple[str, ...] = (
     "--policy.tiny_vision_heads=2",
     "--policy.tiny_patch_size=16",
 )
+
+
+def run_console_script(name: str, *args: str, timeout: int = 600) -> str:
+    """Run console script ``name`` offline (no hub, no wandb); assert it succeeds; its stdout + stderr."""
+    env = dict(os.environ, HF_HUB_OFFLINE="1", WANDB_MODE="disabled")
+    exe = shutil.which(name, path=str(BIN)) or name
+    proc = subprocess.run([exe, *args], capture_output=True, text=True, env=env, timeout=timeout)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, f"{name} {' '.join(args)} failed:\n{out[-4000:]}"
+    return out

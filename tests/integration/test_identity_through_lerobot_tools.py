@@ -12,9 +12,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -26,11 +23,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import lerobot_policy_gvla  # noqa: F401  (what LeRobot's plugin discovery imports: registers gvla)
 from cli_testlib import TINY_GVLA_ARGS
+from cli_testlib import run_console_script as _cli
 from miga_taxonomy import GRIPPER_KEYS, GRIPPER_LEVELS, default_taxonomy, feature_vocabulary
 
 pytest.importorskip("accelerate", reason="lerobot-train needs accelerate (lerobot[training])")
 
-BIN = Path(sys.executable).parent
 IMG = 48
 TINY = [
     *TINY_GVLA_ARGS,
@@ -38,15 +35,6 @@ TINY = [
     "--policy.optimizer_lr=3e-4",
     "--policy.scheduler_warmup_steps=1",
 ]
-
-
-def _cli(name: str, *args: str, timeout: int = 600) -> str:
-    env = dict(os.environ, HF_HUB_OFFLINE="1", WANDB_MODE="disabled")
-    exe = shutil.which(name, path=str(BIN)) or name
-    proc = subprocess.run([exe, *args], capture_output=True, text=True, env=env, timeout=timeout)
-    out = proc.stdout + proc.stderr
-    assert proc.returncode == 0, f"{name} {' '.join(args)} failed:\n{out[-4000:]}"
-    return out
 
 
 def _plain_recording(root: Path, repo_id: str, seed: int, episodes: int = 2, frames: int = 8) -> Path:

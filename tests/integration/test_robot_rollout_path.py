@@ -17,9 +17,6 @@ lerobot-eval, an eef dataset under ``--policy.path``) is refused at start-up, na
 from __future__ import annotations
 
 import os
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -31,10 +28,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import lerobot_policy_gvla  # noqa: F401  (what LeRobot's plugin discovery imports: registers gvla)
 from cli_testlib import TINY_GVLA_ARGS
+from cli_testlib import run_console_script as _cli
 
 pytest.importorskip("accelerate", reason="lerobot-train needs accelerate (lerobot[training])")
 
-BIN = Path(sys.executable).parent
 IMG = 48
 REPO = "test/so101_joint"
 #: the motor names of LeRobot's ``so101_follower`` (``lerobot.robots.so_follower``), in its order;
@@ -59,15 +56,6 @@ TRAIN_ARGS = (
     "--save_freq=2",
     "--log_freq=2",
 )
-
-
-def _cli(name: str, *args: str, timeout: int = 600) -> str:
-    env = dict(os.environ, HF_HUB_OFFLINE="1", WANDB_MODE="disabled")
-    exe = shutil.which(name, path=str(BIN)) or name
-    proc = subprocess.run([exe, *args], capture_output=True, text=True, env=env, timeout=timeout)
-    out = proc.stdout + proc.stderr
-    assert proc.returncode == 0, f"{name} {' '.join(args)} failed:\n{out[-4000:]}"
-    return out
 
 
 @pytest.fixture(scope="module")
