@@ -3,9 +3,9 @@
 Per tokenizer, MoA setting and training seed: ``lerobot-train`` on the shared training dataset, then
 ``gvla-analyze`` on the held-out split: PE, CAPD, GCS (mean over layers, and over the action-expert
 layers) and the type clustering of the gripper-embedding heatmap (Fig. 2; each run's heatmap is
-copied to ``<out>/heatmaps/``). GVLA without MoA is ``--policy.ablation=no_moa``. Where the policy
-builds no MoA for a tokenizer (``GVLAConfig.uses_moa``), the "with MoA" row says so instead of
-repeating the run without it.
+copied to ``<out>/heatmaps/``). GVLA without MoA is ``--policy.ablation=no_moa``; a baseline with
+MoA is ``--policy.baseline_moa=true`` (GVLA's dual MoA, its routers keyed by the mean of the
+baseline's gripper tokens, zeros for ``language``, the pools still chosen by platform / type id).
 
     python -m experiments.table3 --scale=mini --seeds=0,1,2
 """
@@ -40,11 +40,12 @@ def metric(analysis: dict[str, Any] | None, path: tuple[str, str]) -> float | No
     return float(value) if isinstance(value, int | float) else None
 
 
-def moa_supported(tokenizer: str) -> bool:
-    """Whether the policy builds the MoA for this tokenizer (asks the policy's own config)."""
-    from lerobot_gvla.configuration_gvla import GVLAConfig
-
-    return GVLAConfig(gripper_tokenizer=tokenizer, backbone_size="tiny").uses_moa
+def moa_args(tokenizer: str, with_moa: bool) -> list[str]:
+    """Policy flags of one row: GVLA has the MoA unless ablated; a baseline gets GVLA's MoA with
+    ``--policy.baseline_moa=true`` (its routers read the mean of its gripper tokens)."""
+    if tokenizer == "gvla":
+        return [] if with_moa else ["--policy.ablation=no_moa"]
+    return ["--policy.baseline_moa=true"] if with_moa else []
 
 
 def metric_cells(analyses: Sequence[dict[str, Any] | None]) -> dict[str, Any]:
@@ -72,16 +73,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
     for tokenizer in cfg["tokenizers"]:
         for with_moa in (True, False):
             label = f"{tokenizer} {'+ MoA' if with_moa else 'no MoA'}"
-            if with_moa and tokenizer != "gvla" and not moa_supported(tokenizer):
-                reason = (
-                    f"not available: the policy builds no MoA for gripper_tokenizer={tokenizer} "
-                    "(GVLAConfig.uses_moa is gvla-only)"
-                )
-                cells = dict.fromkeys(METRICS, "n/a")
-                cells["PE"] = reason
-                rows.append({"label": label, "cells": cells})
-                continue
-            policy = ["--policy.ablation=no_moa"] if tokenizer == "gvla" and not with_moa else []
+            policy = moa_args(tokenizer, with_moa)
             analyses = []
             for seed in seeds:
                 targs = common.train_args(cfg, data, seed, tokenizer=tokenizer, policy=policy)

@@ -95,6 +95,7 @@ ARCHITECTURE_FIELDS = (
     "router_hidden_dim",
     "baseline_num_tokens",
     "baseline_hidden_dim",
+    "baseline_moa",
     "vq_codebook_size",
     "vq_code_dim",
     "use_gripper_head",
@@ -211,6 +212,11 @@ class GVLAConfig(PreTrainedConfig):
     # --- baselines ----------------------------------------------------------------------------------
     baseline_num_tokens: int | None = None  # None: p_r + p_g + p_u
     baseline_hidden_dim: int = 256
+    # Give a baseline tokenizer (mlp / vqvae / language / noise / padding) GVLA's dual MoA too, so
+    # that a tokenizer comparison can hold the adapters fixed. Its routers read the mean of the
+    # baseline's gripper tokens (zeros for `language`, which has none: the pool is still chosen by
+    # the sample's platform / type id, the choice inside it is then a learned constant per pool).
+    baseline_moa: bool = False
     vq_codebook_size: int = 32
     vq_code_dim: int = 32
     vq_commitment: float = 0.25
@@ -273,6 +279,12 @@ class GVLAConfig(PreTrainedConfig):
         self._check_choice("backbone_size", BACKBONE_SIZES)
         self._check_choice("gripper_tokenizer", GRIPPER_TOKENIZERS)
         self._check_choice("train_mode", TRAIN_MODES)
+        if self.baseline_moa and self.gripper_tokenizer in ("gvla", "none"):
+            raise ValueError(
+                f"baseline_moa applies to the baseline tokenizers (mlp, vqvae, language, noise, padding), "
+                f"not gripper_tokenizer={self.gripper_tokenizer!r}: gvla builds its MoA already "
+                "(use_moa_platform / use_moa_gripper), none is gripper-agnostic"
+            )
         if self.dtype not in ("bfloat16", "float32"):
             raise ValueError(f"Invalid dtype {self.dtype!r}; valid: bfloat16, float32")
         if self.n_action_steps > self.chunk_size:
@@ -397,7 +409,10 @@ class GVLAConfig(PreTrainedConfig):
 
     @property
     def uses_moa(self) -> bool:
-        return self.gripper_tokenizer == "gvla" and (self.use_moa_platform or self.use_moa_gripper)
+        """GVLA's dual MoA is built: always for gvla (unless ablated), for a baseline tokenizer
+        only with ``baseline_moa``."""
+        has_moa = self.gripper_tokenizer == "gvla" or self.baseline_moa
+        return has_moa and (self.use_moa_platform or self.use_moa_gripper)
 
     @property
     def uses_gripper_head(self) -> bool:
@@ -406,7 +421,7 @@ class GVLAConfig(PreTrainedConfig):
     @property
     def uses_gripper_identity(self) -> bool:
         """Whether the model reads the gripper ids of a batch at all."""
-        return self.gripper_tokenizer not in ("none", "language") or self.uses_gripper_head
+        return self.gripper_tokenizer not in ("none", "language") or self.uses_gripper_head or self.uses_moa
 
     # --- vocabulary ----------------------------------------------------------------------------------
     def resolve_vocabulary(self, dataset_meta: Any | None = None) -> None:

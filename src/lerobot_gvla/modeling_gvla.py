@@ -357,14 +357,27 @@ class GVLAPolicy(PreTrainedPolicy):
         ctx = GripperContext(prompt_tokens=enc.tokens, capture=capture)
         routes = []
         if self.moa is not None:
+            platform_key, gripper_key = self._router_keys(enc, ids)
             for layer, moa in self.moa.items():
-                r = moa.route(enc.platform_key, enc.gripper_key, ids.platform, ids.type)
+                r = moa.route(platform_key, gripper_key, ids.platform, ids.type)
                 routes.append(r)
                 ctx.layer_deltas[int(layer)] = moa.prepare(r)
         if key is not None:
             self._inference_cache.clear()  # one entry: a deployment keeps its gripper
             self._inference_cache[key] = (enc.tokens, dict(ctx.layer_deltas))
         return ctx, routes, enc
+
+    def _router_keys(self, enc: GripperEncoding, ids: GripperIds) -> tuple[Tensor, Tensor]:
+        """The MoA routers' inputs: GVLA's prompt means; for a baseline with ``baseline_moa`` the mean
+        of its gripper tokens for both routers, zeros where it has no tokens (``language``)."""
+        if enc.platform_key is not None and enc.gripper_key is not None:
+            return enc.platform_key, enc.gripper_key
+        if enc.tokens is not None:
+            key = enc.tokens.mean(dim=1)
+        else:
+            width = self.model.vlm_width
+            key = torch.zeros(ids.platform.shape[0], width, device=ids.platform.device)
+        return key, key
 
     def _inference_cache_key(self, ids: GripperIds):
         """At inference the gripper's tokens and fused adapters depend on the ids and the weights

@@ -132,8 +132,7 @@ def test_bad_input_is_refused_before_any_step(tmp_path, capsys):
 #: steps of each driver's plan at mini scale with 3 seeds (datasets + per-seed train / eval / analyze)
 MINI_STEPS = {
     "table2": 1 + 2 * 2 * 3 * 2,  # data; 2 backbones x 2 arms x 3 seeds x (train, eval)
-    "table3": 2
-    + (2 + 3) * 3 * 2,  # data + held-out; (gvla +-MoA, 3 baselines no MoA) x 3 seeds x (train, analyze)
+    "table3": 2 + 4 * 2 * 3 * 2,  # data + held-out; 4 tokenizers x +-MoA x 3 seeds x (train, analyze)
     "table4": 3
     + 7 * 3 * 4,  # data, held-out, adaptation data; 7 ablations x 3 seeds x (train, analyze, adapt, eval)
     "probing": 2
@@ -249,10 +248,7 @@ def test_table3_smoke(smoke):
     out, _ = smoke("table3")
     rows = _rows(_table(out, "table3"))
     assert list(rows) == ["gvla + MoA", "gvla no MoA", "mlp + MoA", "mlp no MoA"]
-    assert rows["mlp + MoA"]["PE"].startswith(
-        "not available: the policy builds no MoA for gripper_tokenizer=mlp"
-    )
-    for label in ("gvla + MoA", "gvla no MoA", "mlp no MoA"):
+    for label in rows:
         assert rows[label]["PE"]["n"] == 1 and math.isfinite(rows[label]["PE"]["mean"])
     assert (out / "heatmaps" / "gvla_with_MoA_seed0.png").is_file()
 

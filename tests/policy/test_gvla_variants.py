@@ -230,3 +230,41 @@ def test_adaptation_initialises_from_the_type_routes_in_its_pool_and_trains_on_i
     for k, v in adapted.state_dict().items():
         if k.startswith("model."):
             assert torch.equal(backbone[k], v), k
+
+
+@pytest.mark.parametrize("kind", ["mlp", "vqvae", "language", "padding"])
+def test_baseline_moa_adds_gvla_adapters_to_a_baseline_tokenizer(kind):
+    policy = make_policy(gripper_tokenizer=kind, baseline_moa=True)
+    assert policy.moa is not None and policy.config.uses_gripper_identity
+    _train(policy, steps=3)
+    ups = [m.gripper_adapters.up_weight for m in policy.moa.values()]
+    assert any(u.abs().sum() > 0 for u in ups)  # the adapters learned (they start at zero)
+    policy.eval()
+    noise = torch.randn(2, 4, policy.config.max_action_dim)
+    batch = model_batch(bsize=2, grippers=TWO)
+    with_moa = policy.predict_action_chunk(batch, noise=noise)
+    with torch.no_grad():  # switch the adapters off: the actions must move
+        for m in policy.moa.values():
+            for pools in (m.platform_adapters, m.gripper_adapters):
+                pools.up_weight.zero_()
+                pools.up_bias.zero_()
+    policy._inference_cache.clear()
+    assert not torch.allclose(policy.predict_action_chunk(batch, noise=noise), with_moa)
+
+
+def test_baseline_moa_routes_even_a_gripper_blind_tokenizer_by_type():
+    # padding tokens are the same for every gripper; with the MoA the pool is picked by the type id,
+    # so the two grippers now get different actions (what "a baseline with MoA" means)
+    policy = make_policy(gripper_tokenizer="padding", baseline_moa=True)
+    with torch.no_grad():
+        for m in policy.moa.values():
+            m.gripper_adapters.up_weight.normal_(std=0.5)
+    noise = torch.randn(1, 4, policy.config.max_action_dim)
+    a, b = (policy.predict_action_chunk(model_batch(bsize=1, grippers=[g]), noise=noise) for g in TWO)
+    assert not torch.allclose(a, b)
+
+
+@pytest.mark.parametrize("kind", ["gvla", "none"])
+def test_baseline_moa_is_refused_where_it_means_nothing(kind):
+    with pytest.raises(ValueError, match="baseline_moa applies to the baseline tokenizers"):
+        make_policy(gripper_tokenizer=kind, baseline_moa=True)
