@@ -65,7 +65,7 @@ BEFORE = WRITER_VARIANTS["staged_av1"]
 
 @dataclass
 class BenchConfig:
-    # expert (miga_envs experts), scripted (miga_envs + the built-in reach-grasp-lift) or synthetic
+    # expert (miga_envs experts) or synthetic (no simulator)
     source: str = "expert"
     task: str = "FlatCase"
     platform: str = "franka_panda"

@@ -106,18 +106,12 @@ def select_cells(
 
 # --- running ------------------------------------------------------------------------------------------
 def run_episode(env, seed: int, strategy: str | None = None, noise: float = 0.0) -> dict:
-    import miga_envs
+    """One seeded expert episode (:func:`miga_envs.rollout.run_expert_episode`) until the env
+    terminates or truncates: ``success`` (on any step), ``steps``, ``unstable``."""
+    from miga_envs.rollout import run_expert_episode
 
-    obs, info = env.reset(seed=seed)
-    expert = miga_envs.make_expert(env, noise=noise, seed=seed, strategy=strategy)
-    steps, success = 0, False
-    while True:
-        obs, _, terminated, truncated, info = env.step(expert.act(obs))
-        steps += 1
-        success = success or bool(info.get("is_success"))
-        if terminated or truncated:
-            break
-    return {"success": success, "steps": steps, "unstable": bool(info.get("sim_unstable", False))}
+    ep = run_expert_episode(env, seed, noise=noise, strategy=strategy)
+    return {"success": ep.success, "steps": ep.steps, "unstable": ep.unstable}
 
 
 def run_cell(args: tuple) -> dict:

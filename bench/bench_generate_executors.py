@@ -47,7 +47,7 @@ VARIANTS = ("pool", "local", "local_novalidate", "inprocess")
 
 @dataclass
 class BenchConfig:
-    # expert (miga_envs experts, rendering), scripted or synthetic (no simulator)
+    # expert (miga_envs experts, rendering) or synthetic (no simulator)
     source: str = "expert"
     task: str = "Minimal"
     platform: str = "franka_panda"

@@ -1,16 +1,29 @@
-"""Frame strips: two grippers' expert strategies on the same task, one row each.
+"""Frame strips: the expert strategies of a task, one row per gripper, a column per sub-step.
 
 Each row is one seeded expert episode; a column is the last frame of one sub-step, labelled
-with the step index and the sub-step. Writes ``docs/strategies_<category>.png``.
+with the step index and the sub-step.
+
+Default: two grippers' strategies on one task per category, written to
+``docs/strategies_<category>.png`` (320 x 240 tiles)::
 
     MUJOCO_GL=egl .venv/bin/python bench/make_strategy_strips.py            # flat and stacked
     MUJOCO_GL=egl .venv/bin/python bench/make_strategy_strips.py --only flat --seed 3
+
+``--tasks`` (task names and / or categories, as ``bench_expert_success.py --tasks``) writes one
+small strip per task, ``docs/strips/<Task>.png``: a row per gripper type the task supports (its
+first gripper instance with a model, running the type's default strategy on ``--platform``,
+``--seed``; default franka_panda, seed 0), small tiles labelled with the sub-step, each row
+titled with the gripper, its type, the strategy and the outcome::
+
+    MUJOCO_GL=egl .venv/bin/python bench/make_strategy_strips.py --tasks flat,stacked,constrained,semantic
+    MUJOCO_GL=egl .venv/bin/python bench/make_strategy_strips.py --tasks WallSlot --out-dir /tmp/strips
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import sys
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -19,8 +32,8 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw
 
-import miga_envs
 from miga_envs.env import MigaEnv
+from miga_envs.rollout import run_expert_episode
 
 ROOT = Path(__file__).resolve().parents[1]
 #: category -> (task, target object, [(platform, gripper), (platform, gripper)], camera azimuth)
@@ -35,42 +48,69 @@ STRIPS = {
 }
 W, H = 320, 240
 MAX_COLS = 9
+#: per-task strips (``--tasks``): tile size (pixels), most columns, palette colours of the PNG
+TILE_W, TILE_H = 128, 96
+TASK_MAX_COLS = 10
+PALETTE_COLORS = 128
+#: camera distance (m) of the per-task strips (closer than the default strips' 0.8 m)
+TASK_CAMERA_DISTANCE = 0.6
 
 
-def episode_frames(task: str, obj: str, platform: str, gripper: str, seed: int, azimuth: float):
-    env = MigaEnv(task=task, platform=platform, gripper=gripper, obs_type="state", image_size=W)
-    obs, _ = env.reset(seed=seed)
-    expert = miga_envs.make_expert(env, seed=seed)
-    renderer = mujoco.Renderer(env.model, H, W)
-    cam = mujoco.MjvCamera()
-    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    cam.lookat[:] = env.object_pose(obj)[0] + [0.0, 0.0, 0.06]
-    cam.distance, cam.elevation, cam.azimuth = 0.8, -22.0, azimuth
+class FreeCamera:
+    """A free camera looking at a point of the scene (``render_fn`` of :func:`run_expert_episode`)."""
 
-    def shot():
-        renderer.update_scene(env.data, cam)
-        return renderer.render().copy()
+    def __init__(
+        self, env: MigaEnv, lookat: np.ndarray, width: int, height: int, azimuth: float, distance: float = 0.8
+    ) -> None:
+        self.renderer = mujoco.Renderer(env.model, height, width)
+        self.cam = mujoco.MjvCamera()
+        self.cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self.cam.lookat[:] = lookat
+        self.cam.distance, self.cam.elevation, self.cam.azimuth = distance, -22.0, azimuth
 
-    segments: list[tuple[str, int, np.ndarray]] = [("start", 0, shot())]
-    success = False
-    for k in range(env.task_def.max_episode_steps):
-        action = expert.act(obs)
-        label = expert.substep
-        obs, _, terminated, truncated, info = env.step(action)
-        success = success or bool(info["is_success"])
-        frame = shot()
-        if segments[-1][0] == label:
-            segments[-1] = (label, k + 1, frame)
-        else:
-            segments.append((label, k + 1, frame))
-        if terminated or truncated:
-            break
-    renderer.close()
-    env.close()
-    if len(segments) > MAX_COLS:  # keep the first, the last and evenly spread sub-steps
-        idx = np.unique(np.linspace(0, len(segments) - 1, MAX_COLS).round().astype(int))
+    def __call__(self, env: MigaEnv) -> np.ndarray:
+        self.renderer.update_scene(env.data, self.cam)
+        return self.renderer.render().copy()
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def episode_frames(
+    task: str,
+    obj: str,
+    platform: str,
+    gripper: str,
+    seed: int,
+    azimuth: float,
+    size: tuple[int, int] = (W, H),
+    max_cols: int = MAX_COLS,
+    distance: float = 0.8,
+):
+    """One seeded expert episode: ``[(label, step, last frame)]`` per sub-step (``("start", 0,
+    frame)`` first), the strategy and whether the episode succeeded."""
+    env = MigaEnv(task=task, platform=platform, gripper=gripper, obs_type="state", image_size=size[0])
+    camera: FreeCamera | None = None
+
+    def shoot(u: MigaEnv) -> np.ndarray:
+        nonlocal camera
+        if camera is None:  # aimed at the object where the reset put it
+            lookat = u.object_pose(obj)[0] + [0.0, 0.0, 0.06]
+            camera = FreeCamera(u, lookat, size[0], size[1], azimuth, distance)
+        return camera(u)
+
+    try:
+        ep = run_expert_episode(env, seed, render_fn=shoot)
+    finally:
+        if camera is not None:
+            camera.close()
+        env.close()
+    assert ep.frames is not None
+    segments = [("start", 0, ep.frames[0])] + [(lab, k, ep.frames[k]) for lab, k in ep.segment_ends()]
+    if len(segments) > max_cols:  # keep the first, the last and evenly spread sub-steps
+        idx = np.unique(np.linspace(0, len(segments) - 1, max_cols).round().astype(int))
         segments = [segments[i] for i in idx]
-    return segments, expert.strategy, success
+    return segments, ep.strategy, ep.success
 
 
 def strip(category: str, seed: int) -> Path:
@@ -99,13 +139,111 @@ def strip(category: str, seed: int) -> Path:
     return out
 
 
-def main() -> None:
+def representative_instances(task: str, platform: str) -> list[tuple[str, str]]:
+    """``(gripper type, instance)`` per type the task supports: the type's first taxonomy instance
+    with a model that ``platform`` carries."""
+    import miga_envs
+    from miga_envs.grippers import GRIPPERS
+    from miga_envs.robots import gripper_fits
+    from miga_taxonomy import default_taxonomy
+
+    tax = default_taxonomy()
+    out = []
+    for gtype in miga_envs.get_task_class(task).supported_gripper_types():
+        inst = [
+            n
+            for n in tax.instance_names
+            if tax.type_of(n) == gtype and n in GRIPPERS and gripper_fits(platform, n)
+        ]
+        if inst:
+            out.append((gtype, inst[0]))
+    return out
+
+
+def target_object(task: str) -> str:
+    """The object the task's success rule is about (a lift-and-hold task's ``target``, else the
+    task's first object)."""
+    import miga_envs
+    from miga_envs.tasks.base import LiftHoldTask
+
+    cls = miga_envs.get_task_class(task)
+    if issubclass(cls, LiftHoldTask):
+        return cls.target
+    return next(iter(cls().objects))
+
+
+def _fit(draw: ImageDraw.ImageDraw, text: str, width: int) -> str:
+    """``text`` cut (with "..") to fit ``width`` pixels in the default font."""
+    if draw.textlength(text) <= width:
+        return text
+    while text and draw.textlength(text + "..") > width:
+        text = text[:-1]
+    return text + ".."
+
+
+def task_strip(task: str, platform: str, seed: int, out_dir: Path, azimuth: float = 200.0) -> Path:
+    """``out_dir/<task>.png``: one row per supported gripper type (see the module docstring)."""
+    obj = target_object(task)
+    rows = []
+    for gtype, gripper in representative_instances(task, platform):
+        segments, strategy, success = episode_frames(
+            task,
+            obj,
+            platform,
+            gripper,
+            seed,
+            azimuth,
+            size=(TILE_W, TILE_H),
+            max_cols=TASK_MAX_COLS,
+            distance=TASK_CAMERA_DISTANCE,
+        )
+        rows.append((gtype, gripper, segments, strategy, success))
+    if not rows:
+        raise SystemExit(f"{task}: no gripper model of a supported type fits {platform}")
+    cols = max(len(r[2]) for r in rows)
+    head, bar, top = 14, 12, 16
+    img = Image.new("RGB", (cols * TILE_W, top + len(rows) * (head + TILE_H)), (255, 255, 255))
+    draw = ImageDraw.Draw(img)
+    draw.text((4, 2), f"{task} on {platform}, seed {seed}: last frame of each sub-step", fill=(0, 0, 0))
+    for r, (gtype, gripper, segments, strategy, success) in enumerate(rows):
+        y0 = top + r * (head + TILE_H)
+        outcome = "success" if success else "FAILED"
+        title = f"{gripper} ({gtype}) | strategy: {strategy} | {outcome} in {segments[-1][1]} steps"
+        draw.text((4, y0 + 1), _fit(draw, title, img.width - 8), fill=(0, 0, 0) if success else (200, 0, 0))
+        for c, (label, k, frame) in enumerate(segments):
+            tile = Image.fromarray(frame)
+            d = ImageDraw.Draw(tile)
+            d.rectangle((0, 0, TILE_W, bar - 1), fill=(0, 0, 0))
+            d.text((2, 0), _fit(d, f"{k}: {label}", TILE_W - 4), fill=(255, 255, 0))
+            img.paste(tile, (c * TILE_W, y0 + head))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    out = out_dir / f"{task}.png"
+    img.quantize(colors=PALETTE_COLORS).save(out, optimize=True)
+    print(out, f"{out.stat().st_size // 1024} KB", [(g, s, ok) for _, g, _, s, ok in rows], flush=True)
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--only", choices=sorted(STRIPS), help="one category only")
-    ap.add_argument("--seed", type=int, default=1)
-    a = ap.parse_args()
+    ap.add_argument("--only", choices=sorted(STRIPS), help="one category only (the default strips)")
+    ap.add_argument(
+        "--tasks", help="task names and / or categories: one strip per task in --out-dir (docs/strips)"
+    )
+    ap.add_argument("--platform", default="franka_panda", help="arm of the --tasks strips")
+    ap.add_argument("--out-dir", default=str(ROOT / "docs" / "strips"), help="folder of the --tasks strips")
+    ap.add_argument("--seed", type=int, default=None, help="episode seed (default: 1; 0 with --tasks)")
+    a = ap.parse_args(argv)
+    if a.tasks:
+        if a.only:
+            raise SystemExit("--only picks a default strip; it does not combine with --tasks")
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from bench_expert_success import select_tasks
+
+        for t in select_tasks(a.tasks):
+            task_strip(t["name"], a.platform, 0 if a.seed is None else a.seed, Path(a.out_dir))
+        return
     for cat in [a.only] if a.only else sorted(STRIPS):
-        strip(cat, a.seed)
+        strip(cat, 1 if a.seed is None else a.seed)
 
 
 if __name__ == "__main__":

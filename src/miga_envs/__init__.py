@@ -11,6 +11,8 @@
     gym.make("miga/FlatCase-v0", variant="novel")   # zero-shot objects (miga_envs.list_variants())
     obs, info = env.reset(seed=0)
     expert = miga_envs.make_expert(env, noise=0.0, seed=0)   # scripted demonstrations
+    ep = miga_envs.run_expert_episode(env, seed=0)           # one seeded expert episode
+    ep.success, ep.steps, ep.segments                        # (miga_envs.rollout)
 
 Misuse raises a :class:`MigaEnvError` (a ``gymnasium.error.Error``): :class:`ResetNeededError`
 for ``step()`` before ``reset()``, :class:`InvalidActionError` (also a ``ValueError``) for an
@@ -26,17 +28,20 @@ _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
 from miga_envs import tasks as _tasks
 from miga_envs.errors import InvalidActionError, MigaEnvError, ResetNeededError
 from miga_envs.registration import get_task_class, list_tasks, list_variants, register_task
+from miga_envs.rollout import expert_transitions, run_expert_episode
 
 __all__ = [
     "InvalidActionError",
     "MigaEnv",
     "MigaEnvError",
     "ResetNeededError",
+    "expert_transitions",
     "get_task_class",
     "list_tasks",
     "list_variants",
     "make_expert",
     "register_task",
+    "run_expert_episode",
 ]
 
 

@@ -12,12 +12,13 @@ from gymnasium import spaces
 
 from miga_envs.control import ACTION_HIGH, ACTION_LOW, DiffIKController, IKConfig, mat_to_axis_angle
 from miga_envs.errors import InvalidActionError, ResetNeededError
-from miga_envs.grippers.base import Gripper
+from miga_envs.grippers import Gripper, SuctionCup, make_gripper
+from miga_envs.grippers._servo import ServoGripper
 from miga_envs.registration import get_task_class
 from miga_envs.rendering import RGBDRenderer
 from miga_envs.robots import ARMS, check_gripper_fit, make_arm
 from miga_envs.scene import CAMERAS, DEPTH_FAR, build_scene
-from miga_envs.tasks.base import Task
+from miga_envs.tasks.base import LiftHoldTask, Task
 from miga_taxonomy import TaxonomyError, default_taxonomy
 from miga_taxonomy.keys import EEF_DELTA_ACTION_NAMES, EEF_STATE_NAMES, ENV_GRIPPER_KEY, GRIPPER_LEVELS
 
@@ -36,6 +37,8 @@ BOUND = 100.0
 #: and objects held by friction slip)
 RAMP = 1.0
 HOME_TCP_MAT = np.diag([1.0, -1.0, -1.0])
+#: the ``info`` keys the env adds to the task's rule parts every step (the contact signal)
+CONTACT_INFO_KEYS = ("gripper_contact", "suction_sealed")
 #: extra seed word of the instruction-template generator (independent of the objects' stream)
 LANGUAGE_STREAM = 0x1A6E
 #: numpy dtype kinds an action may have (float, signed and unsigned int) and the names of the others
@@ -98,13 +101,6 @@ def _make_gripper(gripper: str | Gripper) -> Gripper:
     if not isinstance(gripper, str):
         raise TypeError(f"gripper must be an instance name or a Gripper, got {type(gripper).__name__}")
     default_taxonomy().instance(gripper)  # unknown name: TaxonomyError listing the known instances
-    try:
-        from miga_envs.grippers import make_gripper
-    except ImportError as err:  # pragma: no cover - until the gripper models exist
-        raise RuntimeError(
-            f"gripper models are not available (miga_envs.grippers.make_gripper: {err}); "
-            "pass a Gripper instance instead"
-        ) from err
     return make_gripper(gripper)
 
 
@@ -156,6 +152,21 @@ class MigaEnv(gym.Env):
     Sparse by default: 1.0 on a step where the task's success rule holds, else 0.0 (a task may
     override :meth:`Task.reward`). ``info["is_success"]`` carries the rule, with its parts (e.g.
     ``lift``, ``lifted``, ``held``).
+
+    ## Info
+
+    The task's rule and its parts (:meth:`Task.evaluate`), plus the env's contact signal about
+    :attr:`target_object` (the object the rule is about), on every reset and step:
+
+    - ``gripper_contact`` (bool): a gripper geom is in active contact with the target, or the
+      suction cup holds it sealed (the signal a policy-side tool may read instead of the
+      gripper's internals);
+    - ``suction_sealed`` (bool): the vacuum is on and at least half of the cup's lip sits on the
+      target (``SuctionCup.is_grasping``); always False for a finger gripper;
+    - ``sim_unstable`` (True, only on the step the physics became unstable; the step truncates).
+
+    ``env.unwrapped.elapsed_steps`` counts the control steps since the last reset (read-only; an
+    expert uses it to notice a new episode).
 
     ## Starting State
 
@@ -388,7 +399,8 @@ class MigaEnv(gym.Env):
         self._frame_step = -1
         self._steps = 0
         self._needs_reset = True  # step() refuses to run until the first reset()
-        self._last_info: dict = {}
+        target = self.target_object
+        self._target_body = None if target is None else self.task_def.objects[target].body_id
 
     # --- properties for experts and tools -------------------------------------------------------
     @property
@@ -398,6 +410,20 @@ class MigaEnv(gym.Env):
     @property
     def table_top_z(self) -> float:
         return self.scene.layout.table_top_z
+
+    @property
+    def elapsed_steps(self) -> int:
+        """Control steps since the last :meth:`reset` (0 right after it; read-only)."""
+        return self._steps
+
+    @property
+    def target_object(self) -> str | None:
+        """Name of the task object the success rule is about: a lift-and-hold task's ``target``,
+        else the task's only object (``None`` for a task with several and no target)."""
+        if isinstance(self.task_def, LiftHoldTask):
+            return self.task_def.target
+        objects = list(self.task_def.objects)
+        return objects[0] if len(objects) == 1 else None
 
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Measured tcp position (3,) and rotation matrix (3, 3), world frame."""
@@ -525,8 +551,20 @@ class MigaEnv(gym.Env):
     def _info(self) -> dict:
         info = dict(self.task_def.evaluate(self.model, self.data))
         info["is_success"] = bool(info["is_success"])
-        self._last_info = info
+        clash = [k for k in CONTACT_INFO_KEYS if k in info]
+        if clash:
+            raise RuntimeError(f"task {self.task!r} reports {clash} in info: those keys are the env's")
+        info.update(self._contact_info())
         return info
+
+    def _contact_info(self) -> dict[str, bool]:
+        """The contact signal about :attr:`target_object` (see the class docstring, ## Info)."""
+        body = self._target_body
+        if body is None:
+            return dict.fromkeys(CONTACT_INFO_KEYS, False)
+        sealed = isinstance(self.gripper, SuctionCup) and self.gripper.is_grasping(self.data, body)
+        touching = self.task_def.gripper_touches(self.data, body)
+        return {"gripper_contact": bool(touching or sealed), "suction_sealed": bool(sealed)}
 
     def _render_frames(self) -> dict:
         if self._renderer is None:
@@ -558,8 +596,10 @@ class MigaEnv(gym.Env):
         whichever layout this env is driven in (``miga-generate --action_layout=joint_pos`` records it
         while the experts drive ``eef_delta``)."""
         q = np.degrees(self.data.qpos[self.arm.qpos_adr])
-        opening = getattr(self.gripper, "opening", None)
-        frac = opening(self.data) if opening is not None else (1.0 - self._gripper_command) / 2.0
+        if isinstance(self.gripper, ServoGripper):  # measured: the fingers' opening
+            frac = self.gripper.opening(self.data)
+        else:  # a cup or an air-driven soft gripper: the command is its state
+            frac = (1.0 - self._gripper_command) / 2.0
         return np.append(q, GRIPPER_POS_OPEN * frac).astype(np.float32)
 
     def joint_pos_command(self) -> np.ndarray:

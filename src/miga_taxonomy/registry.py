@@ -207,21 +207,6 @@ class Taxonomy:
         self.gripper_type(type_name)
         return tuple(n for n, g in self.gripper_instances.items() if g.type == type_name)
 
-    def with_entries(
-        self,
-        platforms: Sequence[Platform] = (),
-        gripper_types: Sequence[GripperType] = (),
-        gripper_instances: Sequence[GripperInstance] = (),
-        substeps: Sequence[Substep] = (),
-    ) -> Taxonomy:
-        """A new taxonomy with extra entries appended (existing indices are kept)."""
-        return Taxonomy(
-            [*self.platforms.values(), *platforms],
-            [*self.gripper_types.values(), *gripper_types],
-            [*self.gripper_instances.values(), *gripper_instances],
-            [*self.substeps.values(), *substeps],
-        )
-
     def __repr__(self) -> str:
         return (
             f"Taxonomy({len(self.platforms)} platforms, {len(self.gripper_types)} gripper types, "

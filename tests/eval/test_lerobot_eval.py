@@ -34,7 +34,7 @@ def test_generate_train_and_evaluate_with_lerobots_own_commands(tmp_path):
         "miga-generate",
         "--repo_id=test/pipeline",
         f"--root={data}",
-        "--source=scripted",
+        "--source=expert",
         "--tasks=[Minimal]",
         "--grippers=[franka_hand,cobot_pump]",
         "--episodes_per_cell=1",

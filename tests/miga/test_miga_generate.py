@@ -253,9 +253,22 @@ def test_failure_draw_is_about_five_percent():
 
 def test_unsupported_cells_are_skipped(tmp_path):
     pytest.importorskip("miga_envs")
-    source = make_source("scripted", image_size=IMAGE_SIZE)
-    plan = synthetic_plan(source="scripted", tasks=["flat"], grippers=["franka_hand"], platforms=["ur5"])
+    source = make_source("expert", image_size=IMAGE_SIZE)
+    plan = synthetic_plan(source="expert", tasks=["flat"], grippers=["franka_hand"], platforms=["ur5"])
     cells = resolve_cells(plan, source)
     assert plan.tasks and all(c.task in plan.tasks for c in cells)
     with pytest.raises(MigaFormatError, match="unknown task 'Nope'"):
-        resolve_cells(synthetic_plan(source="scripted", tasks=["Nope"]), source)
+        resolve_cells(synthetic_plan(source="expert", tasks=["Nope"]), source)
+
+
+def test_removed_scripted_source_is_a_clear_error(capsys):
+    """The scripted stand-in is gone: asking for it names the valid sources (API and CLI)."""
+    from lerobot_gvla.miga.scripts.generate import main
+
+    with pytest.raises(MigaFormatError, match=r"unknown --source 'scripted'; valid: expert, synthetic"):
+        make_source("scripted")
+    with pytest.raises(TypeError, match="expert"):
+        make_source("expert", expert="scripted")  # the option is gone with it
+    assert main(["--repo_id=t/x", "--root=/nonexistent/miga", "--source=scripted"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown --source 'scripted'; valid: expert, synthetic" in err and "--source=expert" in err

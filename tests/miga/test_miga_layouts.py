@@ -137,7 +137,7 @@ def test_layout_flag_errors(tmp_path, capsys):
     assert main([*base, f"--root={tmp_path / 'a'}", "--source=synthetic", "--action_layout=joint_pos"]) == 2
     err = capsys.readouterr().err
     assert "--source=synthetic records the eef_delta layout only" in err and "--source=expert" in err
-    assert main([*base, f"--root={tmp_path / 'b'}", "--source=scripted", "--action_layout=joints"]) == 2
+    assert main([*base, f"--root={tmp_path / 'b'}", "--source=expert", "--action_layout=joints"]) == 2
     assert "unknown --action_layout 'joints'; valid: eef_delta, joint_pos" in capsys.readouterr().err
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 

@@ -133,22 +133,22 @@ def sim_dataset(tmp_path_factory):
         episodes_per_part=2,
         failure_rate=0.5,
         seed=3,
-        source="scripted",
-        source_options={"image_size": IMAGE_SIZE, "max_steps": 40},
+        source="expert",
+        source_options={"image_size": IMAGE_SIZE, "max_steps": 60},
     )
     generate(plan, root, num_workers=0, progress=False)
     return root, plan
 
 
 def test_simulator_roundtrip(sim_dataset):
-    """miga/Minimal-v0 with the built-in scripted controller: what the simulator produced comes back."""
+    """miga/Minimal-v0 with its expert (miga_envs.make_expert): what the simulator produced comes back."""
     from lerobot.datasets import LeRobotDataset
 
     root, plan = sim_dataset
     assert validate_dataset(root) == []
     meta = MigaMetadata(plan.repo_id, root=root)
     assert [e.success for e in meta.episodes].count(True) >= 1
-    assert meta.episodes[0].category == "flat" and meta.episodes[0].strategy == "top_pinch_grasp"
+    assert meta.episodes[0].category == "flat" and meta.episodes[0].strategy == "pinch_top"
     ds = LeRobotDataset(plan.repo_id, root=root, video_backend="pyav", depth_output_unit="m")
     _compare(ds, meta, plan, rgb_tol=20.0)
 

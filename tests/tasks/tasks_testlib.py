@@ -11,7 +11,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 
-import miga_envs
+from miga_envs.rollout import run_expert_episode
 from miga_taxonomy import default_taxonomy
 
 PLATFORMS = ("franka_panda", "ur10", "ur5", "xarm7")
@@ -40,19 +40,10 @@ def instances_of(gtype: str) -> list[str]:
 
 
 def run_expert(env, seed: int, **expert_kwargs) -> tuple[bool, dict, list[str]]:
-    """One seeded expert episode; returns (success at any step, last info, sub-step labels)."""
-    obs, info = env.reset(seed=seed)
-    expert = miga_envs.make_expert(env, seed=seed, **expert_kwargs)
-    labels: list[str] = []
-    success = False
-    for _ in range(env.task_def.max_episode_steps):
-        obs, _, terminated, _, info = env.step(expert.act(obs))
-        if not labels or labels[-1] != expert.substep:
-            labels.append(expert.substep)
-        success = success or bool(info["is_success"])
-        if terminated:
-            break
-    return success, info, labels
+    """One seeded expert episode (:func:`miga_envs.rollout.run_expert_episode`, ``expert_kwargs``
+    go to ``make_expert``); returns (success at any step, last info, sub-step labels in order)."""
+    ep = run_expert_episode(env, seed, **expert_kwargs)
+    return ep.success, ep.info, ep.segments
 
 
 def warnings_of(data: mujoco.MjData) -> dict[str, int]:

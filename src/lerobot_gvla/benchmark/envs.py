@@ -11,7 +11,8 @@
 * :class:`BenchmarkSeeds` maps the reset seed lerobot-eval gives an episode to the protocol's
   evaluation seed of the cell (:func:`lerobot_gvla.benchmark.protocol.eval_seed`), and keeps a
   :class:`RolloutTrace` of every episode: what the policy did, read from the task's ``info``
-  parts and the gripper's contacts with the task's object.
+  parts, the env's contact signal (``info["suction_sealed"]``) and the gripper's contact geoms
+  on the task's object.
 """
 
 from __future__ import annotations
@@ -28,23 +29,25 @@ from .protocol import eval_seed
 
 #: a pinch's closing axis counts as vertical when it is more than 45 degrees out of the table plane
 VERTICAL_AXIS_SIN = float(np.sin(np.radians(45.0)))
+#: the env's per-step contact signal (``miga_envs.env.CONTACT_INFO_KEYS``): reported by the trace
+#: through :func:`contact_mode`, not as task parts
+CONTACT_INFO_KEYS = ("gripper_contact", "suction_sealed")
 
 
 def target_body(env: gym.Env) -> int | None:
-    """Body id of the object a miga task's success rule is about (its ``target``, else its only object)."""
-    task = getattr(env.unwrapped, "task_def", None)
-    objects = getattr(task, "objects", None) or {}
-    name = getattr(task, "target", None)
-    if name is None and len(objects) == 1:
-        name = next(iter(objects))
-    obj = objects.get(name) if name is not None else None
-    return int(obj.body_id) if obj is not None else None
+    """Body id of the object a miga task's success rule is about (``env.unwrapped.target_object``:
+    its ``target``, else its only object); ``None`` for a task with neither."""
+    u = env.unwrapped
+    name = u.target_object
+    return None if name is None else int(u.task_def.objects[name].body_id)
 
 
-def contact_mode(env: gym.Env, body_id: int) -> dict[str, Any]:
-    """How the gripper holds body ``body_id`` now: the strategy label and its contacts.
+def contact_mode(env: gym.Env, body_id: int, info: dict) -> dict[str, Any]:
+    """How the gripper holds body ``body_id`` (the env's target, whose ``info`` this step's is):
+    the strategy label and its contacts.
 
-    ``strategy``: ``suction`` (vacuum on and at least half of the cup's lip sealed on the body),
+    ``strategy``: ``suction`` (``info["suction_sealed"]``: vacuum on and at least half of the
+    cup's lip sealed on the body),
     ``pinch`` (contacts from two gripper bodies, e.g. two jaws; ``closing_axis`` ``vertical`` or
     ``horizontal``: the line between the two contact groups against the table plane),
     ``envelop`` (contacts from three or more gripper bodies: fingers around it, a hand's power
@@ -52,13 +55,13 @@ def contact_mode(env: gym.Env, body_id: int) -> dict[str, Any]:
     ``contact_bodies`` / ``contact_geoms`` count the gripper's bodies and geoms touching it.
     """
     u = env.unwrapped
-    gripper, model, data = u.gripper, u.model, u.data
-    geoms = sorted(gripper.touching_geoms(data, body_id))
+    model, data = u.model, u.data
+    geoms = sorted(u.gripper.touching_geoms(data, body_id))
     by_body: dict[int, list[int]] = {}
     for g in geoms:
         by_body.setdefault(int(model.geom_bodyid[g]), []).append(g)
     out: dict[str, Any] = {"contact_bodies": len(by_body), "contact_geoms": len(geoms), "closing_axis": None}
-    if hasattr(gripper, "suction_on") and gripper.suction_on(data) and gripper.seal(data, body_id) >= 0.5:
+    if info["suction_sealed"]:
         out["strategy"] = "suction"
     elif len(by_body) >= 3:
         out["strategy"] = "envelop"
@@ -115,7 +118,12 @@ class RolloutTrace:
 
     @staticmethod
     def _bools(info: dict) -> dict[str, bool]:
-        return {k: bool(v) for k, v in info.items() if isinstance(v, bool | np.bool_)}
+        """The boolean task parts of ``info`` (the env's contact signal is not one)."""
+        return {
+            k: bool(v)
+            for k, v in info.items()
+            if isinstance(v, bool | np.bool_) and k not in CONTACT_INFO_KEYS
+        }
 
     def _xy(self) -> np.ndarray | None:
         return (
@@ -133,7 +141,7 @@ class RolloutTrace:
         self.max_lift = max(self.max_lift, float(info.get("lift", 0.0) or 0.0))
         self.max_held = max(self.max_held, int(info.get("held_steps", 0) or 0))
         if self.lift_contact is None and self.body is not None and info.get("lifted") and info.get("held"):
-            self.lift_contact = {"step": self.steps, **contact_mode(self.env, self.body)}
+            self.lift_contact = {"step": self.steps, **contact_mode(self.env, self.body, info)}
             self.slide = float(np.linalg.norm(self._xy() - self.start_xy))
 
     def as_dict(self) -> dict[str, Any]:

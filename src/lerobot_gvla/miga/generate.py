@@ -178,12 +178,6 @@ def shard_bounds(num_parts: int, num_shards: int) -> list[tuple[int, int]]:
     return [(i * num_parts // num_shards, (i + 1) * num_parts // num_shards) for i in range(num_shards)]
 
 
-def shard_parts(plan: GenerationPlan, parts: list[Part], index: int) -> list[Part]:
-    """The parts of shard ``index`` (``plan.num_shards`` resolved, > 0)."""
-    start, stop = shard_bounds(len(parts), plan.num_shards)[index]
-    return parts[start:stop]
-
-
 def _rank(*parts: object) -> int:
     return zlib.crc32(":".join(map(str, parts)).encode())
 
@@ -249,7 +243,7 @@ def plan_layout(source, cells: list[Cell]) -> tuple[SourceLayout, dict[str, int]
     length per task, so it is zero-padded to the longest one and the valid length of each task is
     recorded in ``meta/miga.json`` (``environment_state_dims``).
     """
-    per_platform = getattr(source, "action_layout", "eef_delta") == "joint_pos"
+    per_platform = source.action_layout == "joint_pos"
     probes: dict[str, SourceLayout] = {}
     tasks: dict[str, str] = {}
     for cell in cells:  # the layout depends on the task (its objects), one cell per task is enough

@@ -95,8 +95,9 @@ ENV_LAYOUTS = {"eef_delta": (STATE_LAYOUT, ACTION_LAYOUT), "joint_pos": (JOINT_P
 #: the name that ends every joint-position layout (LeRobot's gripper motor)
 GRIPPER_POS_NAME = "gripper.pos"
 ORIGINS = ("generated", "imported", "tagged")
-#: how a failure demonstration came about ("" for a success): the injected ``drop`` of the
-#: scripted / synthetic sources, the experts' own modes, or ``natural`` (failed by itself). Other
+#: how a failure demonstration came about ("" for a success): the injected ``drop`` (where no
+#: expert failure mode applies, and in the synthetic source), the experts' own modes, or
+#: ``natural`` (failed by itself). Other
 #: lower-case identifiers are accepted (new expert modes).
 FAILURE_MODES = ("", "drop", "natural", "early_release", "missed_grasp", "wrong_strategy")
 

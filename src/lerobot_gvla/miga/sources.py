@@ -11,8 +11,8 @@ A source opens one *cell* (task x platform x gripper) at a time and plays episod
   the tests and benchmarks of the writer, resume, sharding and aggregation.
 
 Action / state layout (``action_layout``, the simulator's own option): ``eef_delta`` (default) records
-the 8-D eef state and the 7-D eef-delta action the experts play; ``joint_pos`` (expert and scripted
-sources) records LeRobot's joint-position layout of the arm instead, named as the env's
+the 8-D eef state and the 7-D eef-delta action the experts play; ``joint_pos`` (the expert
+source) records LeRobot's joint-position layout of the arm instead, named as the env's
 ``action_names`` / ``state_names`` in that layout: the state is the measured joints (degrees) and
 ``gripper.pos``, the action the servo targets each control step commanded (degrees) and the commanded
 ``gripper.pos``, i.e. what a LeRobot recording of the arm holds (the experts still drive the
@@ -20,7 +20,7 @@ sources) records LeRobot's joint-position layout of the arm instead, named as th
 
 Failure demonstrations: an episode drawn as a failure uses one of the experts' own failure modes
 (``make_expert(..., failure="early_release" | "missed_grasp" | ...)``, ``--failure_modes``); where
-none applies (and for the scripted and synthetic sources) it gets an injected ``drop`` (the gripper
+none applies (and for the synthetic source) it gets an injected ``drop`` (the gripper
 is forced open a few steps after it first closes; the recorded sub-step becomes
 ``injected_drop``). The success flag is always what the episode actually achieved.
 """
@@ -206,7 +206,7 @@ class SyntheticSource(EpisodeSource):
         if action_layout != "eef_delta":
             raise MigaFormatError(
                 f"--source=synthetic records the eef_delta layout only, not --action_layout={action_layout}; "
-                "use --source=expert or --source=scripted (the simulator) for the joint_pos layout"
+                "use --source=expert (the simulator) for the joint_pos layout"
             )
         self.image_size = image_size
         self.render = render
@@ -328,7 +328,8 @@ class ExpertSource(EpisodeSource):
     """Scripted experts of ``miga_envs`` on its gymnasium environments.
 
     ``gymnasium.make("miga/<task>-v0", platform=..., gripper=..., image_size=..., obs_type=...)``;
-    ``miga_envs.make_expert(env, noise=..., seed=...)`` with ``act(obs)`` and ``substep``.
+    ``miga_envs.make_expert(env, noise=..., seed=...)`` played by
+    :func:`miga_envs.rollout.expert_transitions` (the rollout loop the benches and tests share).
     """
 
     name = "expert"
@@ -342,12 +343,9 @@ class ExpertSource(EpisodeSource):
         max_steps: int | None = None,
         steps_after_success: int = 10,
         env_kwargs: dict[str, Any] | None = None,
-        expert: str = "miga",
         failure_modes: tuple[str, ...] | list[str] = ("early_release", "missed_grasp"),
         action_layout: str = "eef_delta",
     ) -> None:
-        if expert not in ("miga", "scripted"):
-            raise MigaFormatError(f"unknown expert {expert!r}; valid: miga (miga_envs.make_expert), scripted")
         _check_action_layout(action_layout)
         if "action_layout" in (env_kwargs or {}):
             raise MigaFormatError(
@@ -355,7 +353,6 @@ class ExpertSource(EpisodeSource):
                 "the eef_delta layout and the source records the one asked for"
             )
         self.action_layout = action_layout
-        self.expert = expert
         self.failure_modes = tuple(failure_modes)
         self.image_size = image_size
         self.render = render
@@ -377,53 +374,27 @@ class ExpertSource(EpisodeSource):
         return miga_envs
 
     def _tasks(self) -> dict[str, dict[str, Any]]:
-        envs = self._envs()
-        if not hasattr(envs, "list_tasks"):
-            raise MigaFormatError("miga_envs has no list_tasks(): the task suite is not installed yet")
-        out = {}
-        for t in envs.list_tasks():
-            d = (
-                dict(t)
-                if isinstance(t, dict)
-                else {k: getattr(t, k) for k in dir(t) if not k.startswith("_")}
-            )
-            out[d["name"]] = d
-        return out
+        return {t["name"]: t for t in self._envs().list_tasks()}
 
     def task_categories(self) -> dict[str, str]:
-        return {name: str(t.get("category", "other")) for name, t in self._tasks().items()}
-
-    def expert_factory(self):
-        """``miga_envs.make_expert``, or a clear error while the experts are not installed."""
-        envs = self._envs()
-        try:
-            return envs.make_expert
-        except (ImportError, AttributeError) as err:
-            raise MigaFormatError(
-                f"--source=expert needs miga_envs.make_expert, which is not available ({err}); "
-                "use --source=scripted for single-object tasks such as Minimal"
-            ) from None
+        return {name: str(t["category"]) for name, t in self._tasks().items()}
 
     def supports(self, cell: Cell) -> str | None:
         from miga_taxonomy import default_taxonomy
 
-        if self.expert == "miga":
-            self.expert_factory()  # fail before any work when the experts are missing
         tasks = self._tasks()
         if cell.task not in tasks:
             return f"unknown task {cell.task!r}; known: {', '.join(sorted(tasks))}"
-        supported = tasks[cell.task].get("supported_gripper_types")
+        supported = tasks[cell.task]["supported_gripper_types"]
         gtype = default_taxonomy().type_of(cell.gripper)
-        if supported is not None and gtype not in supported:
+        if gtype not in supported:
             return f"task {cell.task} does not support gripper type {gtype} (supports {', '.join(supported)})"
         return None
 
     def _make(self, cell: Cell, action_layout: str | None = None):
         import gymnasium as gym
 
-        self._envs()  # registers the ids
-        tasks = self._tasks()
-        env_id = tasks[cell.task].get("gym_id") or tasks[cell.task].get("id") or f"miga/{cell.task}-v0"
+        env_id = self._tasks()[cell.task]["id"]  # importing miga_envs registered the ids
         kwargs = {"platform": cell.platform, "gripper": cell.gripper, **self.env_kwargs}
         if action_layout is not None:  # the layout probe (the experts drive eef_delta)
             kwargs["action_layout"] = action_layout
@@ -445,12 +416,11 @@ class ExpertSource(EpisodeSource):
                 ) from None
             try:
                 obs, _ = env.reset(seed=0)
-                fps = round(getattr(env.unwrapped, "control_freq", 0) or env.metadata.get("render_fps") or 10)
+                u = env.unwrapped
+                fps = round(u.control_freq)
                 cams = tuple(sorted(obs.get("pixels", {}))) if self.render else ()
                 dcams = tuple(sorted(obs.get("depth", {}))) if self.depth else ()
-                env_state = obs.get("environment_state")
-                dim = int(np.asarray(env_state).size) if env_state is not None else None
-                u = env.unwrapped
+                dim = int(np.asarray(obs["environment_state"]).size)
                 names = (tuple(u.state_names), tuple(u.action_names)) if joint else (None, None)
             finally:
                 env.close()
@@ -480,84 +450,83 @@ class ExpertSource(EpisodeSource):
 
 class _ExpertEpisode(Episode):
     def __init__(self, source: ExpertSource, spec: EpisodeSpec) -> None:
+        from miga_envs.experts import ExpertError, make_expert
+
         self.source, self.spec = source, spec
         env = source.env
         self.obs, self.info = env.reset(seed=spec.seed)
         self.injected = ""  # failure mode injected by the expert itself
-        if source.expert == "scripted":
-            self.expert = ScriptedPickExpert(env, noise=source.noise, seed=spec.seed)
-        else:
-            make = source.expert_factory()
-            self.expert = None
-            if spec.inject_failure:  # the experts' own annotated failures, first one that applies
-                modes = list(source.failure_modes)
-                start = int(np.random.default_rng(spec.seed).integers(len(modes))) if modes else 0
-                for mode in modes[start:] + modes[:start]:
-                    try:
-                        self.expert = make(env, noise=source.noise, seed=spec.seed, failure=mode)
-                        self.injected = mode
-                        break
-                    except ValueError:  # ExpertError: the mode does not apply to this task / gripper
-                        continue
-            if self.expert is None:
-                self.expert = make(env, noise=source.noise, seed=spec.seed)
+        self.expert = None
+        if spec.inject_failure:  # the experts' own annotated failures, first one that applies
+            modes = list(source.failure_modes)
+            start = int(np.random.default_rng(spec.seed).integers(len(modes))) if modes else 0
+            for mode in modes[start:] + modes[:start]:
+                try:
+                    self.expert = make_expert(env, noise=source.noise, seed=spec.seed, failure=mode)
+                    self.injected = mode
+                    break
+                except ExpertError:  # the mode does not apply to this task / gripper
+                    continue
+        if self.expert is None:
+            self.expert = make_expert(env, noise=source.noise, seed=spec.seed)
         u = env.unwrapped
-        gtype = _type_of(spec.cell.gripper)
-        # the labels the expert declares (each must be in the dataset's sub-step vocabulary)
-        descriptions = dict(getattr(self.expert, "substep_descriptions", None) or {})
         self.header = EpisodeHeader(
-            instruction=str(getattr(u, "task_description", None) or getattr(env, "task_description", "")),
+            instruction=str(u.task_description),
             task_name=spec.cell.task,
-            category=str(getattr(u, "category", "other")),
-            strategy=str(getattr(self.expert, "strategy", None) or f"{spec.cell.task}:{gtype}"),
-            substep_descriptions=descriptions,
-            # the env's gripper-specific text; absent: the writer takes the taxonomy's description
-            gripper_description=getattr(u, "gripper_description", None) or None,
+            category=str(u.category),
+            strategy=str(self.expert.strategy),
+            # the labels the expert declares (each must be in the dataset's sub-step vocabulary)
+            substep_descriptions=dict(self.expert.substep_descriptions),
+            # the env's gripper-specific text; empty: the writer takes the taxonomy's description
+            gripper_description=u.gripper_description or None,
         )
         if not self.header.instruction:
             raise MigaFormatError(f"env {spec.cell.task} gave no task_description")
 
     def frames(self) -> Iterator[Frame]:
-        src, env, obs = self.source, self.source.env, self.obs
+        from miga_envs.rollout import expert_transitions
+
+        src, env = self.source, self.source.env
         rng = np.random.default_rng(self.spec.seed + 1)
         inject = _DropInjector(rng) if self.spec.inject_failure and not self.injected else None
-        limit = src.max_steps or getattr(env.spec, "max_episode_steps", None) or 300
+        limit = src.max_steps or env.spec.max_episode_steps or 300
         success_steps = 0
         info = self.info
         self.failure_mode = ""
         joint = src.action_layout == "joint_pos"
         u = env.unwrapped
-        for _ in range(int(limit)):
-            action = np.asarray(self.expert.act(obs), dtype=np.float32)
-            substep = str(self.expert.substep)
-            if inject is not None:
-                action = inject(action)
-                if inject.active:
-                    substep = INJECTED_DROP
-                    self.failure_mode = "drop"
-            frame = Frame(
-                state=u.joint_pos_state() if joint else np.asarray(obs["agent_pos"], dtype=np.float32),
-                action=action,
-                substep=substep,
+
+        def drop(action: np.ndarray, substep: str) -> tuple[np.ndarray, str]:
+            action = inject(action)
+            if inject.active:
+                self.failure_mode = "drop"
+                return action, INJECTED_DROP
+            return action, substep
+
+        steps = expert_transitions(
+            env,
+            self.expert,
+            self.obs,
+            max_steps=int(limit),
+            stop_when_done=True,
+            action_filter=drop if inject is not None else None,
+            # the joint_pos state is the measured joints before the step
+            before_step=u.joint_pos_state if joint else None,
+        )
+        for t in steps:
+            obs = t.obs
+            yield Frame(
+                state=t.before if joint else np.asarray(obs["agent_pos"], dtype=np.float32),
+                # joint_pos: the servo targets the step commanded, known once it ran
+                action=u.joint_pos_command() if joint else t.action,
+                substep=t.substep,
                 images={k: np.asarray(v) for k, v in obs.get("pixels", {}).items()} if src.render else {},
                 depth={k: np.asarray(v) for k, v in obs.get("depth", {}).items()} if src.depth else {},
-                environment_state=(
-                    np.asarray(obs["environment_state"], dtype=np.float32)
-                    if "environment_state" in obs
-                    else None
-                ),
+                environment_state=np.asarray(obs["environment_state"], dtype=np.float32),
             )
-            if joint:  # the joint targets this step commands are known once it ran
-                obs, _, terminated, truncated, info = env.step(action)
-                frame.action = u.joint_pos_command()
-                yield frame
-            else:
-                yield frame
-                obs, _, terminated, truncated, info = env.step(action)
+            info = t.info
             if info.get("is_success"):
                 success_steps += 1
-            if terminated or truncated or getattr(self.expert, "done", False):
-                break
             if success_steps > src.steps_after_success and not self.spec.inject_failure:
                 break
             if inject is not None and inject.active:
@@ -566,67 +535,9 @@ class _ExpertEpisode(Episode):
                     break  # the object is dropped: record the fall, not the rest of the time limit
         self.success = bool(info.get("is_success", False))
         if self.injected:
-            self.failure_mode = str(getattr(self.expert, "failure_mode", "") or self.injected)
+            self.failure_mode = self.expert.failure_mode or self.injected
         if not self.success and not self.failure_mode:
             self.failure_mode = "natural"
-
-
-class ScriptedPickExpert:
-    """A reach-grasp-lift controller for single-object scenes (``miga/Minimal-v0``).
-
-    It reads the tcp position from ``agent_pos`` and the object position from the first three
-    entries of ``environment_state``; a suction gripper stops on the top face, the others close
-    around the object centre. A test and benchmark stand-in until ``miga_envs`` ships its experts.
-    """
-
-    strategy_by_type = {"suction": "top_suction", "dexterous": "top_power_grasp"}
-    substep_descriptions = {
-        "approach": "move above the object",
-        "descend": "lower the gripper onto the object",
-        "grasp": "close the gripper (or switch the suction on)",
-        "lift": "lift the object above the success height",
-    }
-
-    def __init__(self, env, noise: float = 0.0, seed: int | None = None, half_height: float = 0.025) -> None:
-        u = env.unwrapped
-        self.gtype = _type_of(u.gripper_name) if hasattr(u, "gripper_name") else "parallel_jaw"
-        self.strategy = self.strategy_by_type.get(self.gtype, "top_pinch_grasp")
-        self.half_height = half_height
-        self.noise = noise
-        self.rng = np.random.default_rng(seed)
-        self.substep = "approach"
-        self._closed_steps = 0
-
-    def act(self, obs: dict) -> np.ndarray:
-        tcp = np.asarray(obs["agent_pos"][:3], dtype=np.float64)
-        obj = np.asarray(obs["environment_state"][:3], dtype=np.float64)
-        grip = -1.0
-        target = tcp
-        if self.substep == "approach":
-            target = obj + np.array([0.0, 0.0, 0.10])
-            if np.linalg.norm(target - tcp) < 0.01:
-                self.substep = "descend"
-        if self.substep == "descend":
-            target = obj + np.array([0.0, 0.0, self.half_height if self.gtype == "suction" else 0.0])
-            if np.linalg.norm(target - tcp) < 0.006:
-                self.substep, self._closed_steps = "grasp", 0
-        if self.substep == "grasp":
-            target, grip = tcp, 1.0
-            self._closed_steps += 1
-            if self._closed_steps > 8:
-                self.substep = "lift"
-        if self.substep == "lift":
-            target, grip = tcp + np.array([0.0, 0.0, 0.05]), 1.0
-        delta = np.clip(target - tcp, -0.05, 0.05)
-        if self.noise:
-            delta = delta + self.rng.normal(0.0, self.noise, 3)
-        return np.concatenate([delta, [0.0, 0.0, 0.0], [grip]]).astype(np.float32)
-
-
-def _type_of(instance: str) -> str:
-    from miga_taxonomy import default_taxonomy
-
-    return default_taxonomy().type_of(instance)
 
 
 def _check_action_layout(action_layout: str) -> None:
@@ -639,12 +550,22 @@ def _check_action_layout(action_layout: str) -> None:
         )
 
 
+#: ``--source`` name -> source class
+SOURCES: dict[str, type[EpisodeSource]] = {"expert": ExpertSource, "synthetic": SyntheticSource}
+
+
+def check_source(name: str) -> None:
+    """A :class:`MigaFormatError` naming the valid sources unless ``name`` is one of :data:`SOURCES`."""
+    if name not in SOURCES:
+        hint = " (the scripted stand-in was removed: --source=expert plays the miga_envs experts)"
+        raise MigaFormatError(
+            f"unknown --source {name!r}; valid: {', '.join(SOURCES)}" + (hint if name == "scripted" else "")
+        )
+
+
 def make_source(name: str, **options: Any) -> EpisodeSource:
-    """``expert``: miga_envs experts; ``scripted``: miga_envs with :class:`ScriptedPickExpert`;
-    ``synthetic``: :class:`SyntheticSource` (no simulator)."""
-    if name == "scripted":
-        return ExpertSource(**{**options, "expert": "scripted"})
-    sources = {"synthetic": SyntheticSource, "expert": ExpertSource}
-    if name not in sources:
-        raise MigaFormatError(f"unknown --source {name!r}; valid: expert, scripted, synthetic")
-    return sources[name](**options)
+    """``expert``: the miga_envs experts (:class:`ExpertSource`); ``synthetic``:
+    :class:`SyntheticSource` (no simulator). Another name is a :class:`MigaFormatError` naming
+    the valid sources."""
+    check_source(name)
+    return SOURCES[name](**options)

@@ -36,7 +36,6 @@ import json
 import math
 import os
 import re
-from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -866,7 +865,3 @@ def _check_stats(
             missing = [s for s in STAT_KEYS if f"stats/{key}/{s}" not in names]
             if missing:
                 rep.add(rel, f"per-episode statistics of {key!r} lack {missing}", kind=f"epstats {rel}")
-
-
-def format_problems(problems: Iterable[Problem]) -> str:
-    return "\n".join(f"  - {p}" for p in problems)

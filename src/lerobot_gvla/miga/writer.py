@@ -642,10 +642,6 @@ class MigaDatasetWriter:
     def num_episodes(self) -> int:
         return self.ds.meta.total_episodes
 
-    @property
-    def num_frames(self) -> int:
-        return self.ds.meta.total_frames
-
     def begin_episode(
         self,
         *,

@@ -474,7 +474,7 @@ class Expert:
             plan.phases[plan.index].begin(self)
 
     def act(self, obs: dict | None = None) -> np.ndarray:
-        steps = int(getattr(self.env, "_steps", 0))
+        steps = self.env.elapsed_steps
         if self._started and steps <= self._last_env_step:
             self.reset()  # a new episode
         if not self._started:
@@ -571,19 +571,33 @@ def make_expert(
 
 
 _BUILTINS_LOADED = False
+#: the strategy modules that load first, in this order (the first default strategy registered
+#: for a (task, gripper type) is the one :func:`make_expert` picks)
+BUILTIN_STRATEGY_MODULES = ("flat", "stacked", "constrained", "semantic")
+#: modules of the package that hold machinery, not strategies
+_MACHINERY_MODULES = frozenset({"base", "geometry", "primitives"})
+
+
+def strategy_modules() -> list[str]:
+    """Every strategy module of :mod:`miga_envs.experts`: :data:`BUILTIN_STRATEGY_MODULES` in
+    order, then any other module of the package (e.g. ``semantic_household``), by name."""
+    import pkgutil
+
+    import miga_envs.experts as pkg
+
+    found = sorted(m.name for m in pkgutil.iter_modules(pkg.__path__) if not m.ispkg)
+    rest = [m for m in found if m not in BUILTIN_STRATEGY_MODULES and m not in _MACHINERY_MODULES]
+    return [*BUILTIN_STRATEGY_MODULES, *rest]
 
 
 def load_builtin_strategies() -> None:
-    """Import the strategy modules shipped with the package (they register on import)."""
+    """Import the strategy modules shipped with the package (:func:`strategy_modules`; they
+    register on import)."""
     global _BUILTINS_LOADED
     if _BUILTINS_LOADED:
         return
     import importlib
 
-    for mod in ("flat", "stacked", "constrained", "semantic"):
-        try:
-            importlib.import_module(f"miga_envs.experts.{mod}")
-        except ModuleNotFoundError as err:
-            if err.name != f"miga_envs.experts.{mod}":
-                raise
+    for mod in strategy_modules():
+        importlib.import_module(f"miga_envs.experts.{mod}")
     _BUILTINS_LOADED = True

@@ -42,7 +42,7 @@ class GenerateConfig:
     # share of episodes drawn as annotated failure demonstrations
     failure_rate: float = 0.05
     seed: int = 0
-    # expert (miga_envs experts), scripted (miga_envs + a built-in reach-grasp-lift), synthetic (no simulator)
+    # expert (the miga_envs experts) or synthetic (no simulator)
     source: str = "expert"
     image_size: int = 128
     # render cameras (false: state-only episodes, as obs_type=state)
@@ -50,7 +50,7 @@ class GenerateConfig:
     depth: bool = True
     # action / state layout recorded: eef_delta (8-D eef state, 7-D eef-delta action) or joint_pos
     # (LeRobot's <joint>.pos layout of the arm: measured joints and servo targets in degrees, then
-    # gripper.pos 0..100; one platform per dataset; expert and scripted sources)
+    # gripper.pos 0..100; one platform per dataset; the expert source)
     action_layout: str = "eef_delta"
     # expert action noise
     noise: float = 0.0
@@ -107,9 +107,11 @@ def _body(cfg: GenerateConfig) -> int:
     from lerobot_gvla.miga.generate import GenerationPlan, generate
     from lerobot_gvla.miga.hub import push_dataset
     from lerobot_gvla.miga.schema import MigaFormatError
+    from lerobot_gvla.miga.sources import check_source
 
     if not cfg.repo_id:
         raise MigaFormatError("--repo_id is required")
+    check_source(cfg.source)
     root = cfg.root
     if root is None:
         from lerobot.utils.constants import HF_LEROBOT_HOME
