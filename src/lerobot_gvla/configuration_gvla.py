@@ -27,7 +27,6 @@ from miga_taxonomy import OBS_GRIPPER_PREFIX, default_taxonomy
 
 from .vocabulary import (
     GripperVocabularyError,  # noqa: F401  (re-exported: its historical home)
-    adapt_instance_specs,
     check_fixed_gripper_keys,
     check_fixed_gripper_type,
     resolve_vocabulary,
@@ -404,10 +403,6 @@ class GVLAConfig(PreTrainedConfig):
         )
 
     @property
-    def uses_soft_prompts(self) -> bool:
-        return self.gripper_tokenizer == "gvla"
-
-    @property
     def uses_moa(self) -> bool:
         """GVLA's dual MoA is built: always for gvla (unless ablated), for a baseline tokenizer
         only with ``baseline_moa``."""
@@ -432,14 +427,6 @@ class GVLAConfig(PreTrainedConfig):
         readable vocabulary is refused.
         """
         resolve_vocabulary(self, dataset_meta)
-
-    def new_adapt_instances(self) -> list[tuple[str, str | None]]:
-        """``adapt_instances`` entries as (name, explicit type or None)."""
-        return adapt_instance_specs(self.adapt_instances)
-
-    def instance_type_indices(self) -> list[int]:
-        types = self.gripper_vocabulary["type"]
-        return [types.index(self.gripper_instance_types[n]) for n in self.gripper_vocabulary["instance"]]
 
     # --- LeRobot contract ------------------------------------------------------------------------------
     def validate_features(self) -> None:

@@ -29,7 +29,7 @@ def _snapshot(env) -> dict:
         "ctrl": d.ctrl.copy(),
         "time": float(d.time),
         "goal": env.controller.goal_pos.copy(),
-        "steps": env._steps,
+        "steps": env.elapsed_steps,
     }
 
 
