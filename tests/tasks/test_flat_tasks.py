@@ -176,16 +176,32 @@ def test_fingers_cannot_pinch_the_case_from_above(gripper):
 
 
 # --- experts -------------------------------------------------------------------------------------------------------------------------------
-#: known gaps (docs/tasks.md): the Shadow hand's power synergy cannot pinch a thin plate's edge
-KNOWN_GAPS = {("FlatCase", "shadow_hand"), ("StackedBooks", "shadow_hand"), ("CoveredBox", "shadow_hand")}
+#: known gaps (docs/tasks_flat.md, "Expert success"): the SO-101 / Koch jaws (7 cm opening, one
+#: fixed jaw, a servo-driven rotating one) mounted on the full-size arms: heavy or slippery
+#: objects slip out of them (the can, the bottle, the soap), and on the xArm7 the ball and the
+#: sponge
+KNOWN_GAPS = {
+    (task, jaw)
+    for task in ("FlatBall", "FlatCan", "FlatSponge", "FlatBottle", "FlatSoap")
+    for jaw in ("so101_jaw", "koch_jaw")
+}
 
 
 def _sweep_cases():
     from tasks_testlib import instances_of
 
+    from miga_envs.tasks.flat_household import (
+        FlatBoard,
+        FlatBottle,
+        FlatRemote,
+        FlatSoap,
+        FlatSponge,
+        FlatTin,
+    )
+
     return [
         (cls.name, g, p)
-        for cls in FLAT
+        for cls in (*FLAT, FlatSponge, FlatRemote, FlatTin, FlatBoard, FlatBottle, FlatSoap)
         for t in cls.gripper_types
         for g in instances_of(t)
         for p in PLATFORMS

@@ -1,4 +1,9 @@
-"""Experts of the ``flat`` (singulated) tasks, and of the development scene ``Minimal``."""
+"""Experts of the ``flat`` (singulated) tasks, and of the development scene ``Minimal``.
+
+The household flat tasks' strategies are in :mod:`miga_envs.experts.flat_household` (imported at
+the end of this module). :func:`push_to_edge_hook_phases` is the Shadow hand's way with a thin
+plate: push it over the edge, then hook the curled fingers round the overhang.
+"""
 
 from __future__ import annotations
 
@@ -6,12 +11,14 @@ import math
 
 import numpy as np
 
-from miga_envs.experts.base import Expert, register_strategy
+from miga_envs.experts.base import Actuate, Call, Expert, Hold, MoveTo, register_strategy
 from miga_envs.experts.primitives import (
+    PUSH_STEP,
     closing_yaw_for_box,
     down_mat,
     nearest_equivalent_yaw,
     pinch_mat,
+    plate_overhang,
     push_to_edge_side_grasp_phases,
     suction_plate_phases,
     top_grasp_height,
@@ -65,11 +72,132 @@ def flatcase_suction(ex: Expert):
 @register_strategy(
     "FlatCase",
     "push_to_edge_side_grasp",
-    ("parallel_jaw", "three_finger", "soft", "dexterous"),
+    ("parallel_jaw", "three_finger", "soft"),
     "push the case over the stand's edge, then pinch the overhang from the side (closing axis vertical)",
 )
 def flatcase_push_side(ex: Expert):
     return push_to_edge_side_grasp_phases(ex, "case", ex.task.stand_top_z, noun="case")
+
+
+#: overhang (m) a hand's hook grasp needs: its curled fingers take about 4 cm of the case's edge
+HOOK_OVERHANG = 0.05
+#: where the hook grasp puts the tcp: this far inside the case's outer edge and above its
+#: centre plane (m), so that the open fingers lie flat over the edge and curl round and under it
+HOOK_INSET, HOOK_RISE = 0.005, 0.005
+#: how far the hooked case is raised (m): it hangs a little below level from the fingertips
+HOOK_LIFT = 0.20
+
+
+def push_to_edge_hook_phases(ex: Expert, obj: str, surface_z: float, noun: str = "plate") -> list:
+    """Push a plate over its support's edge (as :func:`push_to_edge_side_grasp_phases`, kept
+    going until it overhangs by :data:`HOOK_OVERHANG`), then hook it: the hand palm down, its
+    fingers pointing out over the overhang's edge, curls them round the edge and under the plate
+    (the palm and the proximal phalanges above it, the fingertips below) and lifts it.
+
+    A power-synergy hand (the Shadow hand: the four fingers curl, the thumb closes under the
+    palm) has no two-sided pinch for a 1.5 cm edge, but its curling fingers make a hook."""
+    t = ex.task
+    pr = ex.profile
+    s = t.edge_side
+    phases = push_to_edge_side_grasp_phases(ex, obj, surface_z, overhang=HOOK_OVERHANG, noun=noun)
+    labels = [ph.label for ph in phases]
+    k_push, k_retreat = labels.index("push_to_edge"), labels.index("retreat")
+    R_push = phases[k_push].rot
+
+    def push_on(e: Expert) -> np.ndarray:
+        # the recipe's push is bounded in time; on a slow arm it may stop short: go on
+        start = e.memory.setdefault("push_on_start", e.tcp_pos.copy())
+        need = max(HOOK_OVERHANG - plate_overhang(e, obj), 0.0)
+        return np.array([start[0], e.tcp_pos[1] + s * min(need + 0.002, PUSH_STEP), start[2]])
+
+    more = MoveTo(
+        "push_to_edge",
+        push_on,
+        R_push,
+        grip=phases[k_push].grip,
+        speed=PUSH_STEP,
+        tol=0.0005,  # ends on the overhang (or the step bound), not on reaching a moving target
+        track=True,
+        max_steps=60,
+        until=lambda e: plate_overhang(e, obj) >= HOOK_OVERHANG - 0.002,
+        description=f"keep sliding the {noun} until it overhangs by the hook's width",
+    )
+    R = down_mat(math.atan2(s, 0.0))  # fingers (tcp x) pointing out over the edge
+
+    def hook_pos(e: Expert) -> np.ndarray:
+        p = e.obj_pos(obj)
+        edge_y = t.stand_edge_y() + s * plate_overhang(e, obj)
+        centre_z = surface_z + float(t.half_size[2])
+        return np.array([p[0], edge_y - s * HOOK_INSET, centre_z + HOOK_RISE])
+
+    hook = [
+        MoveTo(
+            "approach",
+            lambda e: hook_pos(e) + np.array([0.0, 0.0, 0.08]),
+            R,
+            grip=pr.open_cmd,
+            free=True,
+            tol=0.006,
+            max_steps=80,
+            description=f"move the open hand above the {noun}'s overhang, fingers pointing out over its edge",
+        ),
+        MoveTo(
+            "descend",
+            hook_pos,
+            R,
+            grip=pr.open_cmd,
+            speed=0.01,
+            tol=0.003,
+            settle=2,
+            max_steps=80,
+            role="reach",
+            description="lower the palm onto the overhang, the fingers reaching past its edge",
+        ),
+        Call("remember_grasp", lambda e: e.memory.__setitem__("grasp_tcp", e.tcp_pos)),
+        Actuate("grasp", pr.close_cmd, description=f"curl the fingers round the edge and under the {noun}"),
+        MoveTo(
+            "lift",
+            lambda e: e.memory["grasp_tcp"] + np.array([0.0, 0.0, HOOK_LIFT]),
+            R,
+            grip=pr.close_cmd,
+            speed=pr.lift_speed,
+            tol=0.005,
+            max_steps=80,
+            role="lift",
+            description=f"lift the hooked {noun}",
+        ),
+        Hold("hold", 14, grip=pr.close_cmd, description=f"hold the {noun} still"),
+    ]
+    return [*phases[: k_push + 1], more, *phases[k_push + 1 : k_retreat + 1], *hook]
+
+
+@register_strategy(
+    "FlatCase",
+    "push_to_edge_hand",
+    ("dexterous",),
+    "push the case over the stand's edge, then take the overhang the hand's way: a fingertip pinch "
+    "from the side (thumb against the fingertips) or a hook of the curled fingers round the edge "
+    "(thumb under the palm)",
+)
+def flatcase_push_hand(ex: Expert):
+    # a hand whose thumb opposes the fingertips (opposition along tcp x: the Inspire hand)
+    # pinches the overhang from the side like a jaw; one whose thumb closes under the palm
+    # (opposition along tcp y: the Shadow hand's power synergy) has no such pinch for a 1.5 cm
+    # edge (0/20 on every arm) and hooks its curled fingers round the edge instead
+    if ex.profile.opposition_axis == "x":
+        return push_to_edge_side_grasp_phases(ex, "case", ex.task.stand_top_z, noun="case")
+    return push_to_edge_hook_phases(ex, "case", ex.task.stand_top_z, noun="case")
+
+
+@register_strategy(
+    "FlatCase",
+    "push_to_edge_hook",
+    ("dexterous",),
+    "push the case over the stand's edge, then hook the curled fingers round the overhang's edge and under it",
+    default=False,
+)
+def flatcase_push_hook(ex: Expert):
+    return push_to_edge_hook_phases(ex, "case", ex.task.stand_top_z, noun="case")
 
 
 # --- FlatBall -----------------------------------------------------------------------------------
@@ -170,3 +298,7 @@ def flatcase_pinch_top(ex: Expert):
     yaw, _ = closing_yaw_for_box(yaw_of_quat(ex.obj_quat("case")), half, yaw_of_mat(ex.tcp_mat))
     z = max(p[2], t.stand_top_z + ex.profile.reach_depth + 0.002)
     return top_pick_phases(ex, np.array([p[0], p[1], z]), down_mat(yaw), lift=0.14, approach_height=0.08)
+
+
+# the household flat tasks' strategies register on import of this module
+from miga_envs.experts import flat_household as _household  # noqa: E402,F401

@@ -553,3 +553,15 @@ __all__ = [
     "yaw_of_mat",
     "yaw_of_quat",
 ]
+
+
+def fixed_jaw_shift(profile: GripperProfile, half_width: float, margin: float = 0.003) -> float:
+    """How far (m, along tcp x) to move a top-down grasp's tcp off the object's centre so that a
+    gripper with one fixed jaw (:attr:`~miga_envs.grippers.base.GraspParams.fixed_pad_offset`)
+    lands its fixed pad ``margin`` outside the object's face, ``half_width`` from the centre: the
+    rotating jaw then closes the object onto the fixed pad without shoving it sideways. 0 for a
+    gripper whose fingers close symmetrically on the tcp."""
+    f = profile.grasp.fixed_pad_offset
+    if f is None:
+        return 0.0
+    return math.copysign(half_width + margin, f) - f

@@ -116,6 +116,9 @@ class GraspParams:
     opposition_axis: str = "x"
     #: push with the open gripper (a flat palm and straight fingers) rather than the closed one
     push_open: bool = False
+    #: grippers with one fixed jaw (the other rotates onto it): signed distance (m, along tcp x)
+    #: from the tcp to the fixed pad's face; ``None``: both fingers close symmetrically on the tcp
+    fixed_pad_offset: float | None = None
 
     def replace(self, **changes) -> GraspParams:
         """A copy with ``changes`` (for a gripper that shares most values with another)."""

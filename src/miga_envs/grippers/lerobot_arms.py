@@ -49,8 +49,9 @@ class SO101Jaw(ServoGripper):
 
     name = "so101_jaw"
     actuation_time = 0.5
-    #: finger values provisional (not measured on this model)
-    grasp = PROVISIONAL_GRASP.replace(lift_speed=0.02)
+    #: finger values provisional (not measured on this model); the fixed pad's face lies 32 mm
+    #: on the tcp's -x side (so101_jaw.xml: pad face at x = -0.004, tcp at x = 0.028)
+    grasp = PROVISIONAL_GRASP.replace(lift_speed=0.02, fixed_pad_offset=-0.032)
     ctrl_open, ctrl_closed = (0.0,), (-1.42,)
     opening_joints = (("jaw", 0.0, -1.25),)
 

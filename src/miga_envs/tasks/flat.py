@@ -11,6 +11,10 @@
   Fingers close across its diameter with the closing axis perpendicular to its axis (along the
   axis it is too long for any aperture); a suction cup seals only along the top line.
 
+Six more (a sponge, a remote, a tin, a cutting board, a bottle, a bar of soap) live in
+:mod:`miga_envs.tasks.flat_household`, imported at the end of this module so that they register
+with it; docs/tasks_flat.md describes all nine.
+
 Every task here and in :mod:`miga_envs.tasks.stacked` derives from
 :class:`~miga_envs.tasks.base.LiftHoldTask`:
 success is the target lifted by the task's height above its rest pose, touched by the gripper,
@@ -449,3 +453,7 @@ class FlatCan(LiftHoldTask):
         """Can pose (7), radius, half length."""
         o = self.objects["can"]
         return np.concatenate([o.pos(data), o.quat(data), [self.radius, self.half_length]]).astype(np.float32)
+
+
+# the household flat tasks (a module of their own) register on import of this one
+from miga_envs.tasks import flat_household as _household  # noqa: E402,F401
