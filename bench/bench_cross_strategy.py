@@ -24,14 +24,22 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_expert_success import ROOT, run_cells, select_tasks
 
 
-def default_instances(types: tuple[str, ...]) -> list[str]:
+def default_instances(types: tuple[str, ...], task: str, platform: str) -> list[str]:
+    """Per supported type, its first taxonomy instance with a model that the task runs with on
+    ``platform`` (``Task.cell_support``)."""
+    import miga_envs
     from miga_envs.grippers import GRIPPERS
     from miga_taxonomy import default_taxonomy
 
     tax = default_taxonomy()
+    task_cls = miga_envs.get_task_class(task)
     out = []
     for t in types:
-        inst = [n for n in tax.instance_names if tax.type_of(n) == t and n in GRIPPERS]
+        inst = [
+            n
+            for n in tax.instance_names
+            if tax.type_of(n) == t and n in GRIPPERS and task_cls.cell_support(n, platform) is None
+        ]
         if inst:
             out.append(inst[0])
     return out
@@ -53,6 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     a = ap.parse_args(argv)
 
+    import miga_envs
     from miga_envs.experts import list_strategies, load_all_strategies
     from miga_taxonomy import default_taxonomy
 
@@ -65,10 +74,14 @@ def main(argv: list[str] | None = None) -> int:
         if not strategies:
             continue
         supported = t["supported_gripper_types"]
-        insts = [g.strip() for g in a.grippers.split(",")] if a.grippers else default_instances(supported)
+        insts = (
+            [g.strip() for g in a.grippers.split(",")]
+            if a.grippers
+            else default_instances(supported, t["name"], a.platform)
+        )
         for g in insts:
-            if tax.type_of(g) not in supported:
-                continue
+            if miga_envs.get_task_class(t["name"]).cell_support(g, a.platform) is not None:
+                continue  # an unsupported type, or a cell the task refuses
             for s in strategies:
                 mine = tax.type_of(g) in s.gripper_types
                 # "native": the default strategy written for the gripper's type; "baseline": a

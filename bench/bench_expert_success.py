@@ -65,8 +65,8 @@ def select_tasks(spec: str | None) -> list[dict]:
 def select_cells(
     tasks: list[dict], grippers: str | None, platforms: str | None, skipped: list[str] | None = None
 ) -> list[tuple[str, str, str]]:
-    """The (task, gripper, platform) cells to run; cells a task's ``supported_platforms()`` or the
-    arm's payload excludes are left out and described in ``skipped``."""
+    """The (task, gripper, platform) cells to run; cells a task's ``supported_platforms()``, its
+    ``unsupported_cells`` or the arm's payload exclude are left out and described in ``skipped``."""
     import miga_envs
     from miga_envs.grippers import GRIPPERS
     from miga_envs.robots import arm_names, gripper_fits
@@ -90,13 +90,17 @@ def select_cells(
     skipped = [] if skipped is None else skipped
     cells = []
     for t in tasks:
-        supported = miga_envs.get_task_class(t["name"]).supported_platforms()
+        task_cls = miga_envs.get_task_class(t["name"])
+        supported = task_cls.supported_platforms()
         for g in inst:
             if tax.type_of(g) not in t["supported_gripper_types"]:
                 continue
             for p in plats:
+                refused = task_cls.cell_support(g, p)
                 if p not in supported:
                     skipped.append(f"{t['name']} {g} {p}: the task does not support {p}")
+                elif refused is not None:
+                    skipped.append(f"{t['name']} {g} {p}: {refused}")
                 elif not gripper_fits(p, g):
                     skipped.append(f"{t['name']} {g} {p}: {g} is over {p}'s payload")
                 else:
@@ -285,7 +289,9 @@ def main(argv: list[str] | None = None) -> int:
     table = markdown_table(results, command.strip())
     table += f"\nWall time: {time.perf_counter() - t0:.0f} s with {a.workers} worker(s).\n"
     if skipped:
-        table += f"\nSkipped {len(skipped)} cell(s) (task or payload excludes the platform).\n"
+        table += (
+            f"\nSkipped {len(skipped)} cell(s) (the task refuses the platform or the cell, or the payload).\n"
+        )
     print(table)
     if a.out:
         Path(a.out).parent.mkdir(parents=True, exist_ok=True)

@@ -149,11 +149,15 @@ def representative_instances(task: str, platform: str) -> list[tuple[str, str]]:
 
     tax = default_taxonomy()
     out = []
-    for gtype in miga_envs.get_task_class(task).supported_gripper_types():
+    task_cls = miga_envs.get_task_class(task)
+    for gtype in task_cls.supported_gripper_types():
         inst = [
             n
             for n in tax.instance_names
-            if tax.type_of(n) == gtype and n in GRIPPERS and gripper_fits(platform, n)
+            if tax.type_of(n) == gtype
+            and n in GRIPPERS
+            and gripper_fits(platform, n)
+            and task_cls.cell_support(n, platform) is None
         ]
         if inst:
             out.append((gtype, inst[0]))

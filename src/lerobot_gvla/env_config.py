@@ -249,12 +249,16 @@ class MigaEnvConfig(EnvConfig):
         return chosen
 
     def cells(self) -> list[tuple[dict, str, str]]:
-        """(task, platform, gripper) triples to evaluate, in a stable order."""
+        """(task, platform, gripper) triples to evaluate, in a stable order (a cell the task refuses,
+        ``Task.unsupported_cells``, is left out; an error when it is the only one asked for)."""
+        import miga_envs
+
         tax = default_taxonomy()
         tasks = self.selected_tasks()
         single_task = len(tasks) == 1
         cells = []
         for task in tasks:
+            task_cls = miga_envs.get_task_class(task["name"])
             for gripper in self.grippers:
                 gtype = tax.type_of(gripper)
                 if gtype not in task["supported_gripper_types"]:
@@ -264,7 +268,12 @@ class MigaEnvConfig(EnvConfig):
                             f"supported gripper types: {', '.join(task['supported_gripper_types'])}"
                         )
                     continue
-                cells.extend((task, platform, gripper) for platform in self.platforms)
+                for platform in self.platforms:
+                    refused = task_cls.cell_support(gripper, platform)
+                    if refused is None:
+                        cells.append((task, platform, gripper))
+                    elif single_task and len(self.grippers) == 1 and len(self.platforms) == 1:
+                        raise TaxonomyError(refused)
         if not cells:
             raise MigaEnvConfigError(
                 f"no (task, gripper) pair of --env.task={self.task!r} supports grippers {self.grippers}"

@@ -274,11 +274,9 @@ class MigaEnv(gym.Env):
                 f"{', '.join(task_cls.supported_platforms())}"
             )
         gtype = tax.type_of(gripper_name)
-        if gtype not in task_cls.supported_gripper_types():
-            raise TaxonomyError(
-                f"task {task_cls.name!r} does not support gripper {gripper_name!r} (type {gtype!r}); "
-                f"supported gripper types: {', '.join(task_cls.supported_gripper_types())}"
-            )
+        refused = task_cls.cell_support(gripper_name, platform)  # type supported, cell not refused
+        if refused is not None:
+            raise TaxonomyError(refused)
         check_gripper_fit(platform, gripper_name)  # TaxonomyError: over the arm's payload
 
         self.render_mode = render_mode

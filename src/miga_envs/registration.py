@@ -42,6 +42,7 @@ def register_task(cls: type[Task] | None = None, *, max_episode_steps: int | Non
         task_cls.supported_gripper_types()  # validates the type names
         task_cls.check_language()  # a gripper-agnostic objective, known types
         task_cls.check_variants()  # overrides name real object parameters
+        task_cls.check_unsupported_cells()  # refused cells name real grippers and a reason
         TASKS[task_cls.name] = task_cls
         gym_id = task_cls.gym_id()
         if gym_id in gym.registry:
@@ -60,7 +61,9 @@ def register_task(cls: type[Task] | None = None, *, max_episode_steps: int | Non
 def list_tasks(category: str | None = None, benchmark_only: bool = False) -> list[dict]:
     """Per registered task: ``name``, ``id`` (gymnasium id), ``category``,
     ``supported_gripper_types``, ``benchmark``, ``success_height``, ``max_episode_steps``,
-    ``variants`` (the object variants ``gym.make(id, variant=...)`` accepts, ``"train"`` first)."""
+    ``variants`` (the object variants ``gym.make(id, variant=...)`` accepts, ``"train"`` first),
+    ``unsupported_cells`` (``"gripper@platform"`` -> the measured reason the task refuses that
+    combination; platform ``*``: every platform)."""
     from miga_envs.tasks.base import CATEGORIES
 
     if category is not None and category not in CATEGORIES:
@@ -81,6 +84,7 @@ def list_tasks(category: str | None = None, benchmark_only: bool = False) -> lis
                 "success_height": cls.success_height,
                 "max_episode_steps": cls.max_episode_steps,
                 "variants": list(cls.variant_names()),
+                "unsupported_cells": {f"{g}@{p}": why for (g, p), why in cls.unsupported_cells.items()},
             }
         )
     return out

@@ -389,7 +389,9 @@ class ExpertSource(EpisodeSource):
         gtype = default_taxonomy().type_of(cell.gripper)
         if gtype not in supported:
             return f"task {cell.task} does not support gripper type {gtype} (supports {', '.join(supported)})"
-        return None
+        import miga_envs
+
+        return miga_envs.get_task_class(cell.task).cell_support(cell.gripper, cell.platform)
 
     def _make(self, cell: Cell, action_layout: str | None = None):
         import gymnasium as gym

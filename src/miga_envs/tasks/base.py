@@ -99,6 +99,11 @@ class Task:
     tabletop_platforms: ClassVar[tuple[str, ...]] = ()
     #: False for development scenes (``Minimal``) that are not part of the benchmark
     benchmark: ClassVar[bool] = True
+    #: (gripper instance, platform or ``"*"`` for every platform) -> the measured reason the task
+    #: refuses that combination although it supports the instance's type (e.g. a hand whose
+    #: fingers cannot close on the object): ``MigaEnv`` raises ``TaxonomyError`` with the reason,
+    #: the benches and the dataset planner skip the cell and say why
+    unsupported_cells: ClassVar[dict[tuple[str, str], str]] = {}
     #: object variants besides :data:`TRAIN_VARIANT` (the training objects): variant name -> the
     #: values it gives the task's object parameters (upper-case class attributes such as
     #: ``CASE_HALF`` or ``MASS``), set on the instance before :meth:`build`. ``"novel"`` is the
@@ -132,6 +137,48 @@ class Task:
     @classmethod
     def supported_gripper_types(cls) -> tuple[str, ...]:
         return tuple(cls.gripper_types) if cls.gripper_types is not None else default_taxonomy().type_names
+
+    @classmethod
+    def cell_support(cls, gripper: str, platform: str) -> str | None:
+        """``None`` when the task runs with this gripper instance on this platform (its type is
+        supported and no :attr:`unsupported_cells` entry refuses it), else the reason why not."""
+        gtype = default_taxonomy().type_of(gripper)
+        if gtype not in cls.supported_gripper_types():
+            return (
+                f"task {cls.name!r} does not support gripper {gripper!r} (type {gtype!r}); "
+                f"supported gripper types: {', '.join(cls.supported_gripper_types())}"
+            )
+        reason = cls.unsupported_cells.get((gripper, platform)) or cls.unsupported_cells.get((gripper, "*"))
+        if reason is not None:
+            where = (
+                "on any platform" if (gripper, platform) not in cls.unsupported_cells else f"on {platform!r}"
+            )
+            return f"task {cls.name!r} does not support gripper {gripper!r} {where}: {reason}"
+        return None
+
+    @classmethod
+    def check_unsupported_cells(cls) -> None:
+        """Refuse a malformed :attr:`unsupported_cells` table (``ValueError``): known instances of a
+        supported type, known platforms (or ``"*"``), a non-empty reason."""
+        tax = default_taxonomy()
+        for key, reason in cls.unsupported_cells.items():
+            if not (isinstance(key, tuple) and len(key) == 2):
+                raise ValueError(
+                    f"task {cls.name!r}: unsupported_cells keys are (gripper, platform), got {key!r}"
+                )
+            gripper, platform = key
+            if gripper not in tax.instance_names or tax.type_of(gripper) not in cls.supported_gripper_types():
+                raise ValueError(
+                    f"task {cls.name!r}: unsupported_cells names {gripper!r}, not an instance of a supported "
+                    f"type ({', '.join(cls.supported_gripper_types())})"
+                )
+            if platform != "*" and platform not in tax.platform_names:
+                raise ValueError(
+                    f"task {cls.name!r}: unsupported_cells names platform {platform!r}; valid: '*', "
+                    f"{', '.join(tax.platform_names)}"
+                )
+            if not (isinstance(reason, str) and reason.strip()):
+                raise ValueError(f"task {cls.name!r}: unsupported_cells[{key!r}] needs the measured reason")
 
     @classmethod
     def gym_id(cls) -> str:
