@@ -1,4 +1,5 @@
-"""Experts of the ``constrained`` tasks (``WallSlot``, ``NarrowBin``, ``LowShelf``).
+"""Experts of the ``constrained`` tasks (``WallSlot``, ``NarrowBin``, ``LowShelf``; the holder
+tasks' strategies are in :mod:`miga_envs.experts.constrained_holders`, imported at the end).
 
 One strategy per (task, gripper type family), registered with
 :func:`~miga_envs.experts.base.register_strategy`:
@@ -25,10 +26,11 @@ import math
 
 import numpy as np
 
-from miga_envs.experts.base import Actuate, Expert, Hold, MoveTo, register_strategy
+from miga_envs.experts.base import Actuate, Expert, Hold, MoveTo, register_strategy, resolve
 from miga_envs.experts.primitives import (
     command_for_half_gap,
     down_mat,
+    fixed_jaw_shift,
     side_orientations,
     side_pick_phases,
     tip_reach,
@@ -44,6 +46,10 @@ SAFE_HEIGHT = 0.13  # above the table top: clear of every fixture
 SOFT_TIP_PRESS = 0.001
 #: suction cup pressed this far past a vertical face it seals on (m)
 SIDE_SUCTION_PRESS = 0.006
+#: NarrowBin lift speed at most (m per control step) for a gripper with one fixed jaw: the SO-101
+#: / Koch jaw's grip on the box's end faces slips at its own 2 cm per step (6/10 on franka_panda,
+#: 2-3/5 on the other arms)
+BIN_LIFT_SPEED = 0.01
 
 
 def _box_half(ex: Expert, name: str = "object") -> np.ndarray:
@@ -66,7 +72,9 @@ def _pick_box_in_open(ex: Expert, name: str, lift: float, *, hold_steps: int = 1
             # fingertips down to the table: the curling tips then wrap the box's lower edges (a
             # higher grasp lets the compliant fingers roll the box out)
             z = e.table_top_z + e.profile.tip_depth - SOFT_TIP_PRESS
-        return np.array([p[0], p[1], z])
+        # a gripper with one fixed jaw: its fixed pad onto the box's face (0 for the others)
+        shift = 0.0 if e.profile.is_suction else fixed_jaw_shift(e.profile, float(min(half[0], half[1])))
+        return np.array([p[0], p[1], z]) + shift * resolve(mat, e)[:, 0]
 
     def mat(e: Expert):
         half = _box_half(e, name)
@@ -121,8 +129,13 @@ def wallslot_slide(ex: Expert):
     yaw = yaw_near(ex, t.slot_yaw + math.pi / 2 + cfg.yaw, math.pi)  # pushing is symmetric under a half turn
     R = down_mat(yaw)
 
+    # a gripper with one fixed jaw closes onto that jaw, off the tcp: centre the closed jaws on
+    # the slot's centre line, not the tcp
+    fixed = ex.profile.grasp.fixed_pad_offset
+    off = -fixed * R[:2, 0] if fixed is not None else np.zeros(2)
+
     def at(along, height):
-        xy = center + along * axis
+        xy = center + along * axis + off
         return np.array([xy[0], xy[1], _z(ex, height)])
 
     grip = cfg.grip
@@ -218,7 +231,8 @@ def narrowbin_fingers(ex: Expert):
     z = min(z, 2 * half[2] - 0.012)  # keep the pads on the box
     if prof.gripper_type == "soft":  # fingertips down to the floor: the curl wraps the lower edges
         z = max(prof.tip_depth - SOFT_TIP_PRESS, t.wall_height - gap + 0.008)
-    grasp = np.array([p[0], p[1], _z(ex, z)])
+    # a gripper with one fixed jaw: its fixed pad onto the box's end face (0 for the others)
+    grasp = np.array([p[0], p[1], _z(ex, z)]) + fixed_jaw_shift(prof, float(half[1])) * R[:, 0]
     above = grasp.copy()
     above[2] = _z(ex, t.wall_height + prof.tip_depth + 0.05)
     return [
@@ -251,7 +265,9 @@ def narrowbin_fingers(ex: Expert):
             grasp + np.array([0, 0, 0.17]),
             R,
             grip=prof.close_cmd,
-            speed=prof.lift_speed,
+            speed=prof.lift_speed
+            if prof.grasp.fixed_pad_offset is None
+            else min(prof.lift_speed, BIN_LIFT_SPEED),
             tol=0.005,
             max_steps=80,
             role="lift",
@@ -412,3 +428,7 @@ def narrowbin_naive(ex: Expert):
 )
 def lowshelf_naive(ex: Expert):
     return _pick_box_in_open(ex, "object", lift=0.15)
+
+
+# --- strategies of the further constrained tasks (imported here so they register) ---------------
+from miga_envs.experts import constrained_holders as _holders  # noqa: E402,F401

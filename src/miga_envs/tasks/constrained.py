@@ -10,6 +10,9 @@
   room above it, so every gripper comes in from the side (tcp horizontal), draws the object out
   from under the board and then lifts it.
 
+Six more constrained tasks (CupHolder, FoamInsert, BoardStand, EggCup, BottleRack, BallChannel)
+live in :mod:`miga_envs.tasks.constrained_holders`, imported at the end of this module.
+
 Every task here and in :mod:`miga_envs.tasks.semantic` uses
 :class:`~miga_envs.tasks.base.LiftHoldTask`: success is
 the object lifted by the task's height above its rest pose, touched by the gripper, for
@@ -443,3 +446,7 @@ class LowShelf(LiftHoldTask):
         across = float(np.dot(d, np.array([-self.shelf_axis[1], self.shelf_axis[0]])))
         under = bool(0.0 < along < 2 * bx and abs(across) < by and p[2] < self.underside_z)
         return {"under_shelf": under}
+
+
+# --- further constrained tasks, in their own modules (imported here so they register) -----------
+from miga_envs.tasks import constrained_holders as _holders  # noqa: E402,F401
