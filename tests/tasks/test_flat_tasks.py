@@ -176,17 +176,6 @@ def test_fingers_cannot_pinch_the_case_from_above(gripper):
 
 
 # --- experts -------------------------------------------------------------------------------------------------------------------------------
-#: known gaps (docs/tasks_flat.md, "Expert success"): the SO-101 / Koch jaws (7 cm opening, one
-#: fixed jaw, a servo-driven rotating one) mounted on the full-size arms: heavy or slippery
-#: objects slip out of them (the can, the bottle, the soap), and on the xArm7 the ball and the
-#: sponge
-KNOWN_GAPS = {
-    (task, jaw)
-    for task in ("FlatBall", "FlatCan", "FlatSponge", "FlatBottle", "FlatSoap")
-    for jaw in ("so101_jaw", "koch_jaw")
-}
-
-
 def _sweep_cases():
     from tasks_testlib import instances_of
 
@@ -205,14 +194,13 @@ def _sweep_cases():
         for t in cls.gripper_types
         for g in instances_of(t)
         for p in PLATFORMS
+        if cls.cell_support(g, p) is None  # the cells a task refuses (the one-fixed-jaw jaws) say why
     ]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("task", "gripper", "platform"), _sweep_cases())
 def test_expert_sweep_every_instance(task, gripper, platform):
-    if (task, gripper) in KNOWN_GAPS:
-        pytest.xfail(f"known gap: {gripper} on {task} (docs/tasks.md)")
     env = make_env(task, gripper, platform)
     ok = sum(run_expert(env, s)[0] for s in range(5))
     assert ok >= 4, f"{task} {gripper} {platform}: {ok}/5"

@@ -106,3 +106,20 @@ def test_planners_skip_refused_cells(registered):
     assert [(p, g) for _, p, g in cfg.cells()] == [("ur5", "franka_hand")]
     with pytest.raises(TaxonomyError, match="slips on ur10"):  # the only cell asked for: refused up front
         MigaEnvConfig(task=registered.name, platforms=["ur10"], grippers=["franka_hand"], obs_type="state")
+
+
+def test_full_size_arms_are_the_arms_without_the_tabletop_flag():
+    from miga_envs.robots import ARMS, arm_names
+    from miga_envs.tasks.base import FULL_SIZE_ARMS, refuse_cells
+
+    assert set(FULL_SIZE_ARMS) == {n for n in arm_names() if not ARMS[n].tabletop}
+    assert refuse_cells(("a", "b"), ("x",), "why") == {("a", "x"): "why", ("b", "x"): "why"}
+
+
+def test_flat_tasks_refuse_the_one_fixed_jaw_jaws_where_they_were_measured_to_fail():
+    from miga_envs.tasks.flat import FlatCan
+
+    assert "7-9/20" in FlatCan.cell_support("so101_jaw", "franka_panda")
+    assert FlatCan.cell_support("so101_jaw", "so101") is None  # 20/20 on its own arm
+    with pytest.raises(TaxonomyError, match="slips out of the one-fixed-jaw pinch"):
+        gym.make("miga/FlatCan-v0", platform="ur5", gripper="koch_jaw", obs_type="state")

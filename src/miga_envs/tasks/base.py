@@ -71,6 +71,18 @@ class SceneLayout:
         return np.array([0.5, 0.0, self.table_top_z])
 
 
+#: the full-size arms with a model (``unsupported_cells`` entries for the tabletop grippers on them)
+FULL_SIZE_ARMS = ("franka_panda", "ur10", "ur5", "xarm7")
+
+
+def refuse_cells(
+    grippers: tuple[str, ...], platforms: tuple[str, ...], reason: str
+) -> dict[tuple[str, str], str]:
+    """``unsupported_cells`` entries refusing every (gripper, platform) pair of the two lists
+    (platform ``"*"``: every platform) with one measured ``reason``."""
+    return {(g, p): reason for g in grippers for p in platforms}
+
+
 class Task:
     """Base class of every MiGA task. Subclasses set the class attributes and the hooks."""
 

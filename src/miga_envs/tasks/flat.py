@@ -32,7 +32,7 @@ import numpy as np
 from miga_envs.collision import DYNAMIC_CONAFFINITY, STATIC_CONTYPE
 from miga_envs.contact import body_touches
 from miga_envs.registration import register_task
-from miga_envs.tasks.base import LiftHoldTask, SceneLayout
+from miga_envs.tasks.base import FULL_SIZE_ARMS, LiftHoldTask, SceneLayout, refuse_cells
 from miga_envs.tasks.helpers import (
     STAND_RGBA,
     add_free_geom,
@@ -239,6 +239,13 @@ class FlatBall(LiftHoldTask):
     hold_steps = 10
     max_episode_steps = 160
     target = "ball"
+    # the one-fixed-jaw tabletop jaws on the xArm7: the ball rolls out of the pinch in the lift
+    # (bench_expert_success.py --tasks FlatBall --platforms xarm7 --episodes 20: 14/20 each)
+    unsupported_cells = refuse_cells(
+        ("so101_jaw", "koch_jaw"),
+        ("xarm7",),
+        "the ball rolls out of the one-fixed-jaw pinch in the lift (14/20)",
+    )
     N_COASTERS = 3
     #: object parameters (the ``novel`` variant overrides them): radius and mass ranges,
     #: colour, friction
@@ -381,6 +388,14 @@ class FlatCan(LiftHoldTask):
     hold_steps = 10
     max_episode_steps = 160
     target = "can"
+    # the one-fixed-jaw tabletop jaws on the full-size arms (they hold it on the SO-101: 20/20):
+    # the can slips out in the lift, franka_panda 7/20 (so101_jaw) and 9/20 (koch_jaw), xArm7 9/20
+    # each (bench_expert_success.py --tasks FlatCan --episodes 20)
+    unsupported_cells = refuse_cells(
+        ("so101_jaw", "koch_jaw"),
+        FULL_SIZE_ARMS,
+        "on a full-size arm the can slips out of the one-fixed-jaw pinch in the lift (7-9/20)",
+    )
     #: object parameters (the ``novel`` variant overrides them): radius, half length and mass
     #: ranges, colour, friction
     RADIUS = (0.030, 0.034)

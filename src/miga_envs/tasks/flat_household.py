@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 
 from miga_envs.registration import register_task
-from miga_envs.tasks.base import LiftHoldTask, SceneLayout
+from miga_envs.tasks.base import FULL_SIZE_ARMS, LiftHoldTask, SceneLayout, refuse_cells
 from miga_envs.tasks.flat import POROUS_CONAFFINITY, POROUS_CONTYPE, SOFT_SOLREF, FlatCase
 from miga_envs.tasks.helpers import add_free_geom, set_box, set_cylinder, tilt_deg, yaw_quat
 
@@ -126,6 +126,12 @@ class FlatSponge(_TableBoxTask):
         "dexterous": "cup the sponge in the hand, palm on top and fingers around it, and lift it",
     }
     target = "sponge"
+    # bench_expert_success.py --tasks FlatSponge --platforms xarm7 --episodes 20
+    unsupported_cells = refuse_cells(
+        ("so101_jaw", "koch_jaw"),
+        ("xarm7",),
+        "the sponge slips out of the one-fixed-jaw pinch in the lift (14-16/20)",
+    )
     HALF = (0.055, 0.034, 0.022)
     HALF_JITTER = (0.003, 0.002, 0.002)
     MASS = (0.02, 0.05)
@@ -198,6 +204,10 @@ class FlatRemote(_TableBoxTask):
         "dexterous": "wrap the hand across the remote's middle and lift it level",
     }
     target = "remote"
+    # bench_expert_success.py --tasks FlatRemote --platforms xarm7 --episodes 20
+    unsupported_cells = refuse_cells(
+        ("so101_jaw",), ("xarm7",), "the remote slips out of the one-fixed-jaw pinch in the lift (17/20)"
+    )
     HALF = (0.0875, 0.024, 0.011)
     HALF_JITTER = (0.005, 0.0015, 0.001)
     MASS = (0.10, 0.18)
@@ -423,6 +433,12 @@ class FlatBottle(LiftHoldTask):
     hold_steps = 10
     max_episode_steps = 180
     target = "bottle"
+    # bench_expert_success.py --tasks FlatBottle --episodes 20 (franka_panda) / 5 (the others)
+    unsupported_cells = refuse_cells(
+        ("so101_jaw", "koch_jaw"),
+        FULL_SIZE_ARMS,
+        "the bottle slips out of the one-fixed-jaw pinch in the lift (franka_panda 0/20, other arms 1-4/5)",
+    )
     RADIUS = (0.031, 0.034)
     HALF_HEIGHT = (0.090, 0.105)
     MASS = (0.25, 0.45)
@@ -515,6 +531,12 @@ class FlatSoap(_TableBoxTask):
         "suction": "seal on the soap's smooth top face and lift it",
     }
     target = "soap"
+    # bench_expert_success.py --tasks FlatSoap --episodes 20 (franka_panda) / 5 (the others)
+    unsupported_cells = refuse_cells(
+        ("so101_jaw", "koch_jaw"),
+        FULL_SIZE_ARMS,
+        "the wet soap slips out of the one-fixed-jaw pinch in the lift (franka_panda 11/20, other arms 1-4/5)",
+    )
     HALF = (0.046, 0.030, 0.015)
     HALF_JITTER = (0.003, 0.002, 0.0015)
     MASS = (0.09, 0.15)
