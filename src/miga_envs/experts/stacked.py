@@ -10,6 +10,7 @@ from miga_envs.experts.base import Actuate, Expert, Later, MoveTo, register_stra
 from miga_envs.experts.primitives import (
     closing_yaw_for_box,
     down_mat,
+    fixed_jaw_shift,
     most_reachable,
     pinch_mat,
     push_to_edge_side_grasp_phases,
@@ -33,9 +34,12 @@ def _box_top_pick(
     lift: float = 0.16,
     approach_height: float = 0.08,
     labels: dict | None = None,
+    fixed_jaw_half: float | None = None,
 ) -> list:
     """A top-down pick of a box: suction on the top face; fingers across its narrow side, as low
-    as the surface below allows (the fingertips stay ``clearance`` above ``support_z``)."""
+    as the surface below allows (the fingertips stay ``clearance`` above ``support_z``).
+    ``fixed_jaw_half``: the object's half width across the closing axis, to place a fixed jaw's
+    pad at its face (:func:`~miga_envs.experts.primitives.fixed_jaw_shift`; None: no shift)."""
     p = ex.obj_pos(obj)
     pr = ex.profile
     half = np.asarray(half, dtype=float)
@@ -60,6 +64,8 @@ def _box_top_pick(
         # a hand's grasp centre sits off its tcp, and its thumb may oppose along tcp y
         R = pinch_mat(R, pr.opposition_axis)
         g = g + pr.power_offset[0] * R[:, 0]
+    elif fixed_jaw_half is not None:
+        g = g + fixed_jaw_shift(pr, fixed_jaw_half) * R[:, 0]
     return top_pick_phases(ex, g, R, lift=lift, approach_height=approach_height, labels=labels)
 
 
@@ -231,3 +237,7 @@ def covered_side_pinch(ex: Expert):
         ),
         _box_pick_later(ex),
     ]
+
+
+# the strategies of the tasks in miga_envs.tasks.stacked_household
+from miga_envs.experts import stacked_household as _stacked_household  # noqa: E402, F401

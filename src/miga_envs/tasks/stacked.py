@@ -12,6 +12,10 @@
   above; finger grippers cannot pinch the wide board from above, so they pinch its overhanging
   edge from the side, draw it away, then pick the box.
 
+Six more (StackedCans, BallOnGlass, PizzaBoxOnBox, RodAcrossBlocks, PotLid, StackedPlates) live in
+:mod:`miga_envs.tasks.stacked_household`, imported at the end of this module so that they
+register with the category.
+
 Success rules follow :class:`miga_envs.tasks.base.LiftHoldTask` (lifted by the task's height,
 held, for ``hold_steps`` steps, the constraint holding throughout).
 """
@@ -522,3 +526,7 @@ class CoveredBox(LiftHoldTask):
         return np.concatenate([b.pos(data), b.quat(data), c.pos(data), c.quat(data), self.box_half]).astype(
             np.float32
         )
+
+
+# more stacked tasks live in their own modules; importing them here registers them with the rest
+from miga_envs.tasks import stacked_household as _stacked_household  # noqa: E402, F401
