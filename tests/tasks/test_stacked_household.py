@@ -188,17 +188,6 @@ def test_ball_fingertips_stay_above_the_rim():
         assert z - ex.profile.reach_depth > env.task_def.rim_z, gripper
 
 
-#: known gaps (docs/tasks_stacked.md): the Shadow hand's power synergy tilts the top can against
-#: its palm (dragging the lower can), cannot pinch the pizza box's edge, and its closing
-#: fingertips sweep 3.1 cm below its tcp, more than the pot lid's knob is tall
-KNOWN_GAPS = {
-    ("StackedCans", "shadow_hand"),
-    ("PizzaBoxOnBox", "shadow_hand"),
-    ("PotLid", "shadow_hand"),
-    ("StackedPlates", "shadow_hand"),
-}
-
-
 def _sweep_cases():
     return [
         (cls.name, g, p)
@@ -206,14 +195,13 @@ def _sweep_cases():
         for t in cls.gripper_types
         for g in instances_of(t)
         for p in PLATFORMS
+        if cls.cell_support(g, p) is None  # the cells a task refuses (the Shadow hand) say why
     ]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("task", "gripper", "platform"), _sweep_cases())
 def test_expert_sweep_every_instance(task, gripper, platform):
-    if (task, gripper) in KNOWN_GAPS:
-        pytest.xfail(f"known gap: {gripper} on {task} (docs/tasks_stacked.md)")
     env = make_env(task, gripper, platform)
     ok = sum(run_expert(env, s)[0] for s in range(5))
     assert ok >= 4, f"{task} {gripper} {platform}: {ok}/5"

@@ -119,10 +119,6 @@ def test_coveredbox_rule(patch_held):
     assert evaluate_step(env)["box_stays_on_stand"] is False
 
 
-#: known gaps (docs/tasks.md): the Shadow hand's power synergy cannot pinch a thin plate's edge
-KNOWN_GAPS = {("FlatCase", "shadow_hand"), ("StackedBooks", "shadow_hand"), ("CoveredBox", "shadow_hand")}
-
-
 def _sweep_cases():
     from tasks_testlib import instances_of
 
@@ -132,14 +128,13 @@ def _sweep_cases():
         for t in cls.gripper_types
         for g in instances_of(t)
         for p in PLATFORMS
+        if cls.cell_support(g, p) is None  # the cells a task refuses (the Shadow hand) say why
     ]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("task", "gripper", "platform"), _sweep_cases())
 def test_expert_sweep_every_instance(task, gripper, platform):
-    if (task, gripper) in KNOWN_GAPS:
-        pytest.xfail(f"known gap: {gripper} on {task} (docs/tasks.md)")
     env = make_env(task, gripper, platform)
     ok = sum(run_expert(env, s)[0] for s in range(5))
     assert ok >= 4, f"{task} {gripper} {platform}: {ok}/5"

@@ -29,7 +29,7 @@ import numpy as np
 
 from miga_envs.contact import body_touches
 from miga_envs.registration import register_task
-from miga_envs.tasks.base import LiftHoldTask, SceneLayout
+from miga_envs.tasks.base import LiftHoldTask, SceneLayout, refuse_cells
 from miga_envs.tasks.flat import SOFT_SOLREF
 from miga_envs.tasks.helpers import (
     STAND_RGBA,
@@ -242,6 +242,13 @@ class StackedBooks(_StaysPut, LiftHoldTask):
     max_episode_steps = 300
     home_tcp = (0.45, 0.0, 0.38)
     target = "book"
+    # measured with bench/bench_expert_success.py (20 episodes on franka_panda, 5 on the others);
+    # the Inspire hand keeps the dexterous type here
+    unsupported_cells = refuse_cells(
+        ("shadow_hand",),
+        ("*",),
+        "its one power synergy curls the fingers against the book's edge and pushes it back onto the stack instead of pinching the overhang (0/20 on every arm; a palm-down hook 2/5)",
+    )
     STAND_CENTER = (0.46, 0.0)
     #: narrower (y) than the books: the fingers reach below the stack's edge without meeting it
     STAND_HALF = (0.12, 0.06)
@@ -411,6 +418,13 @@ class CoveredBox(LiftHoldTask):
     max_episode_steps = 320
     home_tcp = (0.45, 0.0, 0.38)
     target = "box"
+    # measured with bench/bench_expert_success.py (20 episodes on franka_panda, 5 on the others);
+    # the Inspire hand keeps the dexterous type here
+    unsupported_cells = refuse_cells(
+        ("shadow_hand",),
+        ("*",),
+        "its side pinch of the board's edge holds about half the time (8-12/20 on the arms; 4/10 in a rerun), the board falls back onto the box",
+    )
     STAND_CENTER = (0.46, 0.0)
     STAND_HALF = (0.15, 0.11)
     STAND_HEIGHT = 0.15

@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 
 from miga_envs.registration import register_task
-from miga_envs.tasks.base import LiftHoldTask, SceneLayout
+from miga_envs.tasks.base import LiftHoldTask, SceneLayout, refuse_cells
 from miga_envs.tasks.flat import SOFT_SOLREF
 from miga_envs.tasks.helpers import (
     STAND_RGBA,
@@ -90,6 +90,13 @@ class StackedCans(_StaysPut, LiftHoldTask):
     max_episode_steps = 180
     home_tcp = (0.5, 0.0, 0.40)
     target = "top"
+    # measured with bench/bench_expert_success.py (20 episodes on franka_panda, 5 on the others);
+    # the Inspire hand keeps the dexterous type here
+    unsupported_cells = refuse_cells(
+        ("shadow_hand",),
+        ("*",),
+        "the can tilts in its power grasp and drags the lower can over (0/20 on every arm)",
+    )
     LOWER_RADIUS = 0.027
     LOWER_HALF_HEIGHT = 0.067
     LOWER_MASS = 0.3
@@ -369,6 +376,13 @@ class PizzaBoxOnBox(_StaysPut, LiftHoldTask):
     max_episode_steps = 220
     home_tcp = (0.45, 0.0, 0.36)
     target = "pizza"
+    # measured with bench/bench_expert_success.py (20 episodes on franka_panda, 5 on the others);
+    # the Inspire hand keeps the dexterous type here
+    unsupported_cells = refuse_cells(
+        ("shadow_hand",),
+        ("*",),
+        "its curling fingers push the box back instead of pinching the overhang; the hook variant's fingertips hit the carton below (0/20 on every arm, hook 0/10)",
+    )
     CARTON_CENTER = (0.47, 0.0)
     CARTON_HALF = (0.08, 0.08, 0.06)
     CARTON_MASS = 0.4
@@ -648,6 +662,13 @@ class PotLid(_StaysPut, LiftHoldTask):
     max_episode_steps = 180
     home_tcp = (0.5, 0.0, 0.34)
     target = "lid"
+    # measured with bench/bench_expert_success.py (20 episodes on franka_panda, 5 on the others);
+    # the Inspire hand keeps the dexterous type here
+    unsupported_cells = refuse_cells(
+        ("shadow_hand",),
+        ("*",),
+        "its grasp on the knob is very sensitive to height: no height tried reached 90 % (17/20 on franka_panda, 14-15/20 on the other arms)",
+    )
     POT_RADIUS = 0.09
     POT_HALF_HEIGHT = 0.06
     POT_MASS = 1.2
@@ -814,6 +835,13 @@ class StackedPlates(_StaysPut, LiftHoldTask):
     max_episode_steps = 300
     home_tcp = (0.45, 0.0, 0.38)
     target = "plate"
+    # measured with bench/bench_expert_success.py (20 episodes on franka_panda, 5 on the others);
+    # the Inspire hand keeps the dexterous type here
+    unsupported_cells = refuse_cells(
+        ("shadow_hand",),
+        ("*",),
+        "its curling fingers push the plate back onto the stack; the hook's fingertips hit the plates below (0/20 on every arm, hook 0/10)",
+    )
     STAND_CENTER = (0.46, 0.0)
     STAND_HALF = (0.12, 0.06)
     STAND_HEIGHT = 0.10
