@@ -8,9 +8,14 @@
 - ``ToolHandle``: ``pinch_handle_near_head`` (fingers across the handle, as close to the heavy
   head as the fingers' width allows) and ``suction_on_handle`` (cup on the handle's top face, its
   rim kept off the head);
-- ``FragileBox``: ``soft_full_close`` (a soft gripper closes at full pressure) and
+- ``FragileBox``: ``soft_full_close`` (a soft gripper closes at full pressure),
   ``force_limited_close`` (rigid fingers close step by step until a light grip force is
-  reached, then hold that command).
+  reached, then hold that command) and ``hand_gentle_cage`` (a dexterous hand cages the box and
+  curls its synergy by force feedback alone, :class:`HandGentleClose`, to a light grip).
+
+The household tasks' strategies (HotPan, RipeFruit, WetPaintBox, LooseLidJar, PaintBucket,
+KitchenKnife) are in :mod:`miga_envs.experts.semantic_household`, imported (registered) at the
+end of this module.
 
 Naive baselines (``default=False``): ``naive_rim_pinch`` (UprightCup), ``naive_balance_pick``
 (ToolHandle: at the centre of mass, where the head meets the handle), ``naive_full_close``
@@ -516,6 +521,125 @@ def fragile_gentle(ex: Expert):
     ]
 
 
+class HandGentleClose(Phase):
+    """A hand's gentle grasp, by force feedback alone (a hand's synergy has no aperture table
+    and no known stiffness): curl the synergy quickly until a finger touches, then in small steps
+    until the grip force reaches ``target`` (N); the hand's position servos then keep that
+    squeeze. The command reached stays in ``ex.memory["gentle_cmd"]``."""
+
+    def __init__(
+        self, label: str, target: float, fast: float = 0.03, slow: float = 0.01, settle_steps: int = 4,
+        max_steps: int = 160, description: str = "",
+    ) -> None:  # fmt: skip
+        super().__init__(label, description, max_steps)
+        self.target, self.fast, self.slow, self.settle_steps = target, fast, slow, settle_steps
+
+    def begin(self, ex: Expert) -> None:
+        super().begin(ex)
+        self.cmd, self.wait = ex.profile.open_cmd, 0
+        ex.memory["gentle_cmd"] = self.cmd
+
+    def step(self, ex: Expert):
+        force = float(ex.task.grip_force(ex.env.model, ex.env.data))
+        finished = False
+        if force >= self.target:
+            self.wait += 1  # reached: hold the command while the servos settle
+            finished = self.wait >= self.settle_steps
+        else:
+            self.wait = 0
+            self.cmd += self.fast if force < 0.2 else self.slow
+        self.cmd = float(np.clip(self.cmd, -1.0, 1.0))
+        ex.memory["gentle_cmd"] = self.cmd
+        a = np.zeros(7, dtype=np.float32)
+        a[6] = self.cmd
+        return a, finished
+
+
+def gentle_lift_phases(
+    ex: Expert, grasp: np.ndarray, R: np.ndarray, close: Phase, noun: str = "box"
+) -> list[Phase]:
+    """Close with ``close`` (a phase that leaves ``ex.memory["gentle_cmd"]``), then lift (slowly)
+    and hold with that command."""
+
+    def held_cmd(e: Expert) -> float:
+        return float(e.memory.get("gentle_cmd", e.profile.close_cmd))
+
+    class _HoldGentle(Hold):
+        def step(self, e: Expert):
+            self.keep = held_cmd(e)
+            return super().step(e)
+
+    class _LiftGentle(MoveTo):
+        def step(self, e: Expert):
+            self.grip = held_cmd(e)
+            return super().step(e)
+
+    return [
+        close,
+        _LiftGentle(
+            "lift",
+            grasp + np.array([0, 0, 0.15]),
+            R,
+            grip=None,
+            speed=GENTLE_LIFT_SPEED,
+            tol=0.005,
+            max_steps=80,
+            role="lift",
+            description=f"lift the {noun} with the light grip",
+        ),
+        _HoldGentle("hold", 14, description=f"hold the {noun} with the light grip"),
+    ]
+
+
+#: grip force (N) a hand's gentle cage aims for (fingers and thumb round the box; the palm off it)
+HAND_GENTLE_FORCE = 22.0
+
+
+@register_strategy(
+    "FragileBox",
+    "hand_gentle_cage",
+    ("dexterous",),
+    "cage the box in the open hand, curl the fingers by force feedback to a light grip, lift",
+)
+def fragile_hand(ex: Expert):
+    prof = ex.profile
+    R, grasp, _, _ = _fragile_plan(ex)
+    above = grasp + np.array([0, 0, 0.10])
+    return [
+        MoveTo(
+            "approach",
+            above,
+            R,
+            grip=prof.open_cmd,
+            free=True,
+            jitter=0.003,
+            tol=0.005,
+            max_steps=120,
+            description="move above the fragile box, hand open",
+        ),
+        MoveTo(
+            "descend",
+            grasp,
+            R,
+            grip=prof.open_cmd,
+            speed=0.012,
+            tol=0.003,
+            settle=3,
+            max_steps=80,
+            role="reach",
+            description="lower the open hand round the box, the palm just clear of its top",
+        ),
+        *gentle_lift_phases(
+            ex,
+            grasp,
+            R,
+            HandGentleClose(
+                "gentle_close", HAND_GENTLE_FORCE, description="curl the fingers to a light grip"
+            ),
+        ),
+    ]
+
+
 # --- naive baselines (default=False): the obvious grasp, which breaks the task's rule ---------------------
 def _naive_top(ex: Expert, name: str, pos, yaw: float, lift: float = 0.15):
     return top_pick_phases(ex, pos, down_mat(yaw_near(ex, yaw, math.pi)), lift)
@@ -562,3 +686,7 @@ def tool_naive(ex: Expert):
 def fragile_naive(ex: Expert):
     R, grasp, _, _ = _fragile_plan(ex)
     return _naive_top(ex, "fragile", grasp, math.atan2(R[1, 0], R[0, 0]))
+
+
+# strategies of the household tasks: registered with this module
+from miga_envs.experts import semantic_household  # noqa: E402, F401

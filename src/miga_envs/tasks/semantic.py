@@ -7,6 +7,10 @@
 - :class:`FragileBox` (``miga/FragileBox-v0``): a fragile box is crushed (failure) as soon as the
   gripper presses on it harder than its crush force; a sturdy distractor box stands next to it.
 
+Six more semantic tasks with household objects (HotPan, RipeFruit, WetPaintBox, LooseLidJar,
+PaintBucket, KitchenKnife) live in :mod:`miga_envs.tasks.semantic_household`, registered when this
+module is imported (at its end). The category's page is docs/tasks_semantic.md.
+
 The rules track their constraint over the whole episode (from the end of the settling steps):
 ``info`` reports the running record (``max_tilt_deg``, ``rim_contact``, ``head_contact``,
 ``max_grip_force``) next to the current values. See :class:`~miga_envs.tasks.base.LiftHoldTask`
@@ -343,8 +347,10 @@ class FragileBox(LiftHoldTask):
     about 20-30 N on this box, under the crush force. A rigid gripper (parallel jaw, three
     fingers) at full command squeezes with 140-470 N and crushes it, so it closes slowly, stops
     when its fingers touch and settles on a light grip force (a force-controlled gripper's
-    gentle grasp), then lifts slowly. Suction is not supported (the vacuum's 40-80 N holding
-    force reaches or exceeds the crush force).
+    gentle grasp), then lifts slowly. A dexterous hand at full command squeezes with 45-75 N;
+    it has no aperture table or grip stiffness to plan a close with, so it cages the box and
+    curls its synergy by force feedback alone until a light grip force is reached. Suction is not
+    supported (the vacuum's 40-80 N holding force reaches or exceeds the crush force).
 
     **Randomization.** Position x in 0.46-0.54 m, y in -0.05..0.05 m, yaw -pi/4..pi/4; sizes and
     mass as above; crush force 35-40 N; the distractor on a random side.
@@ -361,7 +367,7 @@ class FragileBox(LiftHoldTask):
     # the gentle grip through the lift (0/20) (`bench/bench_expert_success.py --tasks
     # FragileBox --platforms so101 --episodes 20`, tasks opened to so101 for the measurement)
     category = "semantic"
-    gripper_types = ("parallel_jaw", "three_finger", "soft")
+    gripper_types = ("parallel_jaw", "three_finger", "soft", "dexterous")
     success_height = 0.10
     max_episode_steps = 250
     hold_steps = 10
@@ -397,6 +403,7 @@ class FragileBox(LiftHoldTask):
             "close step by step until a light grip force is reached, then hold that command and lift the box",
         ),
         "soft": "close the compliant fingers at full pressure (they cannot squeeze hard enough to crush the box) and lift it",
+        "dexterous": "cage the box in the open hand, curl the fingers by feel to a light grip and lift it",
     }
 
     def build(self, spec: mujoco.MjSpec, layout: SceneLayout) -> None:
@@ -459,3 +466,7 @@ class FragileBox(LiftHoldTask):
             "crush_force": float(self.crush_force),
             "crushed": bool(self.max_force > self.crush_force),
         }
+
+
+# household tasks (HotPan, RipeFruit, ...): registered with this module
+from miga_envs.tasks import semantic_household  # noqa: E402, F401
