@@ -154,6 +154,8 @@ def test_expert_substeps_are_gripper_specific():
 @pytest.mark.parametrize(("task", "gtype"), CASES)
 def test_expert_every_instance_and_platform(task, gtype, platform):
     for g in instances_of(gtype):
+        if miga_envs.get_task_class(task).cell_support(g, platform) is not None:
+            continue  # a cell the task refuses, with its measured reason
         env = make_env(task, g, platform)
         for seed in range(3):
             ok, info, labels = run_expert(env, seed=seed)

@@ -30,6 +30,30 @@ TRAIN_SEED0 = {
     "StackTop": (0.375792, 1.192209, 6.6, 3.0153),
     "StackedBooks": (0.577804, 0.913507, 7.2, 2.3153),
     "CoveredBox": (0.256873, 0.245097, 5.05, 1.6102),
+    "FlatSponge": (0.109065, 0.020496, 2.95, 1.2051),
+    "FlatRemote": (0.122261, 0.101322, 1.38, 0.9051),
+    "FlatTin": (0.062353, 0.156146, 2.2, 0.8051),
+    "FlatBoard": (0.2073, 0.252479, 2.76, 0.9051),
+    "FlatBottle": (0.126958, 0.258195, 2.15, 1.0051),
+    "FlatSoap": (0.089524, 0.090992, 3.47, 0.3051),
+    "CupHolder": (0.090742, 0.332551, 1.95, 1.0051),
+    "FoamInsert": (0.08897, 0.152796, 2.5, 1.0051),
+    "BoardStand": (0.145634, 0.259424, 2.85, 1.0051),
+    "EggCup": (0.03105, 0.080664, 2.9, 1.0055),
+    "BottleRack": (0.158199, 0.382551, 1.75, 1.007),
+    "BallChannel": (0.03105, 0.080664, 2.9, 1.0055),
+    "HotPan": (0.184218, 0.253064, 3.83, 2.0102),
+    "RipeFruit": (0.082205, 0.230826, 6.5, 3.0165),
+    "WetPaintBox": (0.118669, 0.148531, 4.77, 2.0102),
+    "LooseLidJar": (0.115557, 0.307386, 4.95, 2.0102),
+    "PaintBucket": (0.264466, 0.359424, 8.46, 4.0204),
+    "KitchenKnife": (0.164249, 0.139574, 4.84, 2.0102),
+    "StackedCans": (0.176198, 0.425062, 5.32, 1.9102),
+    "BallOnGlass": (0.641178, 0.248863, 51.349998, 14.0714),
+    "PizzaBoxOnBox": (0.502141, 0.686913, 5.35, 1.5102),
+    "RodAcrossBlocks": (0.416298, 0.65302, 7.3, 2.8153),
+    "PotLid": (0.29544, 1.571327, 6.28, 2.8153),
+    "StackedPlates": (0.354705, 1.140995, 10.93, 2.3153),
 }
 #: per task, a gripper and a seed whose expert episode on the novel objects succeeds
 #: (``bench/bench_expert_success.py --variant novel --platforms franka_panda --episodes 5``)
@@ -46,6 +70,30 @@ NOVEL_EXPERT = {
     "UprightCup": ("soft_2f", 0),
     "ToolHandle": ("franka_hand", 0),
     "FragileBox": ("soft_2f", 0),
+    "FlatSponge": ("franka_hand", 0),
+    "FlatRemote": ("franka_hand", 0),
+    "FlatTin": ("robotiq_3f", 0),
+    "FlatBoard": ("franka_hand", 0),
+    "FlatBottle": ("franka_hand", 0),
+    "FlatSoap": ("franka_hand", 0),
+    "CupHolder": ("franka_hand", 0),
+    "FoamInsert": ("franka_hand", 0),
+    "BoardStand": ("franka_hand", 0),
+    "EggCup": ("franka_hand", 0),
+    "BottleRack": ("franka_hand", 0),
+    "BallChannel": ("franka_hand", 0),
+    "HotPan": ("franka_hand", 0),
+    "RipeFruit": ("robotiq_3f", 0),
+    "WetPaintBox": ("franka_hand", 0),
+    "LooseLidJar": ("franka_hand", 0),
+    "PaintBucket": ("franka_hand", 0),
+    "KitchenKnife": ("franka_hand", 0),
+    "StackedCans": ("franka_hand", 0),
+    "BallOnGlass": ("franka_hand", 0),
+    "PizzaBoxOnBox": ("ur10_suction_cup", 0),
+    "RodAcrossBlocks": ("franka_hand", 0),
+    "PotLid": ("franka_hand", 0),
+    "StackedPlates": ("ur10_suction_cup", 0),
 }
 
 
@@ -68,7 +116,7 @@ def _objects(env) -> dict[str, np.ndarray]:
 
 
 def test_every_benchmark_task_lists_train_and_novel():
-    assert len(BENCHMARK) == 12 and set(BENCHMARK) == set(TRAIN_SEED0) == set(NOVEL_EXPERT)
+    assert len(BENCHMARK) == 36 and set(BENCHMARK) == set(TRAIN_SEED0) == set(NOVEL_EXPERT)
     listed = {t["name"]: t for t in miga_envs.list_tasks()}
     variants = miga_envs.list_variants()
     for name in BENCHMARK:

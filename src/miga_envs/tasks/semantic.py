@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 
 from miga_envs.registration import register_task
-from miga_envs.tasks.base import LiftHoldTask, SceneLayout, box_inertia, set_box_half_size
+from miga_envs.tasks.base import LiftHoldTask, SceneLayout, box_inertia, refuse_cells, set_box_half_size
 from miga_envs.tasks.helpers import (
     add_free_body,
     add_object_geom,
@@ -372,6 +372,14 @@ class FragileBox(LiftHoldTask):
     max_episode_steps = 250
     hold_steps = 10
     target = "fragile"
+    # the tabletop arms' jaws with their provisional (unmeasured) grasp values never keep the gentle
+    # grip through the lift (bench/bench_expert_success.py --tasks FragileBox: 0/20 on franka_panda,
+    # 0/5 on the other arms, also on the code before the suite grew)
+    unsupported_cells = refuse_cells(
+        ("so101_jaw", "koch_jaw", "openarm_gripper"),
+        ("*",),
+        "the force-limited close with this jaw's provisional grasp values drops or crushes the box (0/20)",
+    )
     #: object parameters (the ``novel`` variant overrides them): the fragile box's half-size
     #: ranges (x, y, z), mass range, crush-force range (N), colour, friction
     FRAGILE_HALF = ((0.020, 0.024), (0.020, 0.024), (0.022, 0.028))
