@@ -123,3 +123,16 @@ def test_flat_tasks_refuse_the_one_fixed_jaw_jaws_where_they_were_measured_to_fa
     assert FlatCan.cell_support("so101_jaw", "so101") is None  # 20/20 on its own arm
     with pytest.raises(TaxonomyError, match="slips out of the one-fixed-jaw pinch"):
         gym.make("miga/FlatCan-v0", platform="ur5", gripper="koch_jaw", obs_type="state")
+
+
+def test_the_dataset_planner_skips_a_refused_cell_and_records_why():
+    from lerobot_gvla.miga.generate import GenerationPlan, resolve_cells
+    from lerobot_gvla.miga.sources import make_source
+
+    plan = GenerationPlan(
+        repo_id="me/x", tasks=["FlatCan"], platforms=["franka_panda", "so101"], grippers=["so101_jaw"]
+    )
+    cells = resolve_cells(plan, make_source("expert"))
+    assert [(c.task, c.platform, c.gripper) for c in cells] == [("FlatCan", "so101", "so101_jaw")]
+    (reason,) = plan.skipped.values()
+    assert "slips out of the one-fixed-jaw pinch" in reason
