@@ -69,13 +69,16 @@ def test_paper_preset_is_franka_and_ur10_with_every_gripper():
     assert set(PAPER_GRIPPERS) <= set(default_taxonomy().instance_names)
     cfg = MigaEnvConfig(task=p.task, platforms=list(p.platforms), grippers=p.resolved_grippers())
     cells = cfg.cells()
-    # every (task, gripper) pair a task supports on both arms: 73 pairs x 2 arms
+    # every (task, gripper, arm) cell a task supports and does not refuse (Task.unsupported_cells)
+    import miga_envs
+
     expected = sum(
-        default_taxonomy().type_of(g) in t["supported_gripper_types"]
-        for t in {c[0]["name"]: c[0] for c in cells}.values()
+        miga_envs.get_task_class(t["name"]).cell_support(g, arm) is None
+        for t in miga_envs.list_tasks(benchmark_only=True)
         for g in PAPER_GRIPPERS
+        for arm in p.platforms
     )
-    assert len(cells) == 2 * expected
+    assert len(cells) == expected
     assert {c[1] for c in cells} == {"franka_panda", "ur10"}
     assert {c[0]["category"] for c in cells} == {"flat", "stacked", "constrained", "semantic"}
     tax = default_taxonomy()
