@@ -515,6 +515,18 @@ def suction_plate_phases(ex: Expert, obj: str, support_z: float, lift: float = 0
     )
 
 
+def fixed_jaw_shift(profile: GripperProfile, half_width: float, margin: float = 0.003) -> float:
+    """How far (m, along tcp x) to move a top-down grasp's tcp off the object's centre so that a
+    gripper with one fixed jaw (:attr:`~miga_envs.grippers.base.GraspParams.fixed_pad_offset`)
+    lands its fixed pad ``margin`` outside the object's face, ``half_width`` from the centre: the
+    rotating jaw then closes the object onto the fixed pad without shoving it sideways. 0 for a
+    gripper whose fingers close symmetrically on the tcp."""
+    f = profile.grasp.fixed_pad_offset
+    if f is None:
+        return 0.0
+    return math.copysign(half_width + margin, f) - f
+
+
 __all__ = [
     "APERTURE_COMMANDS",
     "CASE_LIFT_STEP",
@@ -529,6 +541,7 @@ __all__ = [
     "command_for_half_gap",
     "delta_action",
     "down_mat",
+    "fixed_jaw_shift",
     "gripper_profile",
     "horizontal_mat",
     "ik_check",
@@ -553,15 +566,3 @@ __all__ = [
     "yaw_of_mat",
     "yaw_of_quat",
 ]
-
-
-def fixed_jaw_shift(profile: GripperProfile, half_width: float, margin: float = 0.003) -> float:
-    """How far (m, along tcp x) to move a top-down grasp's tcp off the object's centre so that a
-    gripper with one fixed jaw (:attr:`~miga_envs.grippers.base.GraspParams.fixed_pad_offset`)
-    lands its fixed pad ``margin`` outside the object's face, ``half_width`` from the centre: the
-    rotating jaw then closes the object onto the fixed pad without shoving it sideways. 0 for a
-    gripper whose fingers close symmetrically on the tcp."""
-    f = profile.grasp.fixed_pad_offset
-    if f is None:
-        return 0.0
-    return math.copysign(half_width + margin, f) - f
