@@ -109,10 +109,9 @@ def test_planners_skip_refused_cells(registered):
 
 
 def test_full_size_arms_are_the_arms_without_the_tabletop_flag():
-    from miga_envs.robots import ARMS, arm_names
     from miga_envs.tasks.base import FULL_SIZE_ARMS, refuse_cells
 
-    assert set(FULL_SIZE_ARMS) == {n for n in arm_names() if not ARMS[n].tabletop}
+    assert set(FULL_SIZE_ARMS) == {"franka_panda", "ur10", "ur5", "xarm7"}  # the SO-101 is tabletop
     assert refuse_cells(("a", "b"), ("x",), "why") == {("a", "x"): "why", ("b", "x"): "why"}
 
 

@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from miga_envs.contact import GripperContacts
+from miga_envs.robots import ARMS, arm_names
 from miga_envs.tasks.helpers import (
     CONTACT_SOLIMP,
     CONTACT_SOLREF,
@@ -71,8 +72,9 @@ class SceneLayout:
         return np.array([0.5, 0.0, self.table_top_z])
 
 
-#: the full-size arms with a model (``unsupported_cells`` entries for the tabletop grippers on them)
-FULL_SIZE_ARMS = ("franka_panda", "ur10", "ur5", "xarm7")
+#: the full-size arms with a model, every arm without the tabletop flag (``unsupported_cells``
+#: entries for the tabletop grippers on them)
+FULL_SIZE_ARMS = tuple(n for n in arm_names() if not ARMS[n].tabletop)
 
 
 def refuse_cells(
@@ -142,8 +144,6 @@ class Task:
     def supported_platforms(cls) -> tuple[str, ...]:
         """Platforms (arms with a model) the task runs on: every full-size arm, plus the tabletop
         arms listed in :attr:`tabletop_platforms` (whose reach fits this task's workspace)."""
-        from miga_envs.robots import ARMS, arm_names
-
         return tuple(n for n in arm_names() if not ARMS[n].tabletop or n in cls.tabletop_platforms)
 
     @classmethod
