@@ -428,6 +428,22 @@ def _train_tail(cfg: Mapping[str, Any], steps: int, seed: int) -> list[str]:
     ]
 
 
+def checkpoint_steps(cfg: Mapping[str, Any], steps: int | None = None) -> list[int]:
+    """The steps at which a training run of ``steps`` (default: the scale's) saves a checkpoint:
+    every ``--save_freq`` and the last step, as ``lerobot-train`` does."""
+    total = int(steps or cfg["steps"])
+    freq = max(total // int(cfg["checkpoints_per_run"]), 1)
+    return sorted({*range(freq, total + 1, freq), total})
+
+
+def intermediate_checkpoint(last: Path, step: int, total_steps: int) -> Path:
+    """The policy folder of ``step``'s checkpoint beside ``last`` (``.../checkpoints/last/pretrained_model``),
+    named as ``lerobot-train`` names it (the step, zero-padded to at least 6 digits)."""
+    from lerobot.common.train_utils import get_step_identifier
+
+    return last.parent.parent / get_step_identifier(step, total_steps) / last.name
+
+
 def train(runner: Runner, label: str, args: Sequence[str]) -> Path:
     """One ``lerobot-train`` step; returns its checkpoint folder (``.../checkpoints/last/pretrained_model``)."""
     return runner.step("train", label, "lerobot-train", args, "--output_dir") / CHECKPOINT

@@ -5,7 +5,11 @@ dataset, ``miga-benchmark`` each on the scale's evaluation selection. The table 
 of every seed per category and gripper type (95 % Wilson intervals) and gives Avg (the mean of the
 category rates, as in the paper) as mean +- std over seeds.
 
-    python -m experiments.table2 --scale=mini --seeds=0,1,2
+``--learning_curve`` also evaluates every intermediate checkpoint of each run (``--save_freq``
+steps apart) and writes ``table2_curve``: the pooled success rate of each arm at each saved step,
+which tells whether a budget has stopped paying.
+
+    python -m experiments.table2 --scale=mini --seeds=0,1,2 [--learning_curve]
 """
 
 from __future__ import annotations
@@ -61,9 +65,30 @@ def table_rows(
     return columns, rows
 
 
+def curve_rows(
+    curve: dict[str, dict[int, list[dict[str, list[bool]] | None]]],
+) -> tuple[list[str], list[dict[str, Any]]]:
+    """Columns (``step N``) and rows of the learning curve from ``label -> step -> per-seed cell
+    successes``: each cell pools every seed's episodes of every cell at that step."""
+    steps = sorted({step for per_step in curve.values() for step in per_step})
+    rows = []
+    for label, per_step in curve.items():
+        cells: dict[str, Any] = {}
+        for step, runs in per_step.items():
+            outcomes = [ok for ep in merge_cells(runs).values() for ok in ep]
+            cells[f"step {step}"] = common.sr_cell(sum(outcomes), len(outcomes)) if outcomes else None
+        rows.append({"label": label, "cells": cells})
+    return [f"step {s}" for s in steps], rows
+
+
 def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
     parser = common.arg_parser(NAME, __doc__)
     parser.add_argument("--backbones", default=None, help="pi05,pi0 (default: the scale's)")
+    parser.add_argument(
+        "--learning_curve",
+        action="store_true",
+        help="also evaluate every intermediate checkpoint and write table2_curve",
+    )
     args = parser.parse_args(argv)
     if args.backbones and (unknown := sorted(set(args.backbones.split(",")) - set(BACKBONE_NAMES))):
         raise common.ExperimentError(f"--backbones {unknown}: valid: {', '.join(BACKBONE_NAMES)}")
@@ -71,7 +96,9 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
     backbones = args.backbones.split(",") if args.backbones else cfg["backbones"]
     data = common.training_data(runner, cfg)
     results: dict[str, list] = {}
+    curve: dict[str, dict[int, list]] = {}
     strategies: dict[str, dict[str, dict[str, int]]] = {}
+    saved_steps = common.checkpoint_steps(cfg)
     for backbone in backbones:
         for tokenizer, fmt in ARMS:
             label = fmt.format(b=BACKBONE_NAMES[backbone])
@@ -80,17 +107,30 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
             for seed in seeds:
                 targs = common.train_args(cfg, data, seed, tokenizer=tokenizer, backbone=backbone)
                 ckpt = common.train(runner, f"{label} seed {seed}", targs)
-                results[label].append(
-                    common.evaluate(
-                        runner,
-                        cfg,
-                        f"{label} seed {seed}",
-                        ckpt,
-                        cfg["eval_task"],
-                        cfg["grippers"],
-                        traces=traces,
-                    )
+                final = common.evaluate(
+                    runner,
+                    cfg,
+                    f"{label} seed {seed}",
+                    ckpt,
+                    cfg["eval_task"],
+                    cfg["grippers"],
+                    traces=traces,
                 )
+                results[label].append(final)
+                if args.learning_curve:
+                    per_step = curve.setdefault(label, {})
+                    for step in saved_steps[:-1]:  # the last one is the run's own evaluation above
+                        per_step.setdefault(step, []).append(
+                            common.evaluate(
+                                runner,
+                                cfg,
+                                f"{label} seed {seed} @ step {step}",
+                                common.intermediate_checkpoint(ckpt, step, cfg["steps"]),
+                                cfg["eval_task"],
+                                cfg["grippers"],
+                            )
+                        )
+                    per_step.setdefault(saved_steps[-1], []).append(final)
             strategies[label] = common.strategy_summary(traces)
     columns, rows = table_rows(results) if not runner.dry_run else ([], [])
     paper = json.loads((common.CONFIG_DIR / f"{NAME}.json").read_text())["paper"]
@@ -116,6 +156,22 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "strategies": strategies,
     }
     common.finish(runner, NAME, table, cfg, seeds)
+    if args.learning_curve:
+        columns, rows = curve_rows(curve) if not runner.dry_run else ([], [])
+        table["curve"] = {
+            "title": "Table 2 learning curve: success rate (%) at each saved checkpoint",
+            "columns": columns,
+            "rows": rows,
+            "ylabel": "success rate (%)",
+            "notes": [
+                f"every checkpoint of each run ({cfg['steps']} steps, saved every "
+                f"{saved_steps[0]}), evaluated as the final one: the same protocol seeds, "
+                f"{cfg['eval']['n_episodes']} episodes per cell; seeds {list(seeds)} and cells pooled, "
+                "95 % Wilson interval",
+            ],
+        }
+        if not runner.dry_run:
+            common.write_table(runner.out, f"{NAME}_curve", table["curve"])
     return table
 
 

@@ -194,9 +194,9 @@ def smoke(tmp_path_factory):
     """A step store shared by the drivers' smoke runs, and a runner of one driver (twice)."""
     root = tmp_path_factory.mktemp("experiments")
 
-    def run_twice(name: str) -> tuple[Path, dict]:
-        out = root / name
-        argv = ["--scale=smoke", f"--out={out}", f"--store={root / 'store'}"]
+    def run_twice(name: str, *extra: str) -> tuple[Path, dict]:
+        out = root / "_".join([name, *(e.strip("-") for e in extra)])
+        argv = ["--scale=smoke", f"--out={out}", f"--store={root / 'store'}", *extra]
         DRIVERS[name].run(argv)
         first = json.loads((out / "run.json").read_text())
         DRIVERS[name].run(argv)
@@ -241,6 +241,58 @@ def test_table2_smoke(smoke):
     for cells in strategies.values():
         assert len(cells) == 2 and all(sum(c.values()) == 1 for c in cells.values())
         assert set().union(*cells.values()) <= {"none", "pinch", "suction", "envelop", "single_contact"}
+
+
+def test_table2_learning_curve_evaluates_each_saved_checkpoint(smoke):
+    """Smoke saves a checkpoint at steps 1 and 2: the curve re-uses the runs and their final
+    evaluations from the store and adds one evaluation of each run's step-1 checkpoint."""
+    out, first = smoke("table2", "--learning_curve")
+    curve = _table(out, "table2_curve")
+    assert curve["columns"] == ["step 1", "step 2"]
+    rows = _rows(curve)
+    assert list(rows) == ["GVLA-pi0.5", "pi0.5"] and all(
+        c["n"] == 2 for r in rows.values() for c in r.values()
+    )
+    assert [s["kind"] for s in first["steps"]] == [
+        "generate",
+        "train",
+        "eval",
+        "eval",
+        "train",
+        "eval",
+        "eval",
+    ]
+    extra = [s for s in first["steps"] if "@ step" in s["label"]]
+    assert [s["label"] for s in extra] == ["GVLA-pi0.5 seed 0 @ step 1", "pi0.5 seed 0 @ step 1"]
+    assert all(
+        "/checkpoints/000001/pretrained_model" in common._arg_value(s["args"], "--policy.path") for s in extra
+    )
+    # the final column is the table's own evaluation, not a second one
+    assert rows["pi0.5"]["step 2"] == _rows(_table(out, "table2"))["pi0.5"]["Flat"]
+
+
+def test_checkpoint_steps_follow_save_freq():
+    cfg = {"steps": 800, "checkpoints_per_run": 4}
+    assert common.checkpoint_steps(cfg) == [200, 400, 600, 800]
+    assert common.checkpoint_steps(cfg, steps=300) == [75, 150, 225, 300]
+    assert common.checkpoint_steps({"steps": 10, "checkpoints_per_run": 3}) == [3, 6, 9, 10]
+    last = Path("/s/train/abc") / common.CHECKPOINT
+    assert common.intermediate_checkpoint(last, 200, 800) == Path(
+        "/s/train/abc/checkpoints/000200/pretrained_model"
+    )
+    assert common.intermediate_checkpoint(last, 5, 2_000_000).parent.name == "0000005"
+
+
+def test_curve_rows_pool_seeds_and_cells():
+    runs = {
+        200: [{"a": [True, False]}, {"a": [False], "b": [False]}],
+        800: [{"a": [True, True]}, None],
+    }
+    columns, rows = table2.curve_rows({"GVLA": runs})
+    assert columns == ["step 200", "step 800"]
+    cells = rows[0]["cells"]
+    assert (cells["step 200"]["k"], cells["step 200"]["n"]) == (1, 4)
+    assert (cells["step 800"]["k"], cells["step 800"]["n"]) == (2, 2)
 
 
 @pytest.mark.slow  # see SLOW_NOTE
