@@ -50,6 +50,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         for arm in cfg["arms"]
     }
     rows = []
+    strategies: dict[str, dict[str, dict[str, int]]] = {}
     for scenario, grippers in cfg["scenarios"].items():
         sdata = common.generate(
             runner,
@@ -65,17 +66,20 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         cells = {}
         for arm in cfg["arms"]:
             policy = [f"--policy.adapt_instances=[{','.join(unseen)}]"] if unseen and arm == "gvla" else []
-            evals = []
+            evals, traces = [], {}
             for seed, ckpt in base[arm]:
                 label = f"{arm} -> {scenario} seed {seed}"
                 aargs = common.adapt_args(cfg, ckpt, sdata, seed, steps=cfg["adapt_steps"], policy=policy)
                 adapted = common.train(runner, label, aargs)
-                evals.append(common.evaluate(runner, cfg, label, adapted, cfg["new_task"], grippers))
+                evals.append(
+                    common.evaluate(runner, cfg, label, adapted, cfg["new_task"], grippers, traces=traces)
+                )
             cells[ARM_LABELS[arm]] = common.pool_sr(evals)
+            strategies[f"{ARM_LABELS[arm]} -> {scenario}"] = common.strategy_summary(traces)
         rows.append({"label": f"{scenario} ({cfg['new_task']}: {', '.join(grippers)})", "cells": cells})
     cells = {}
     for arm in cfg["arms"]:
-        evals = []
+        evals, traces = [], {}
         for seed, ckpt in base[arm]:
             evals.append(
                 common.evaluate(
@@ -86,9 +90,11 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                     cfg["eval_task"],
                     cfg["grippers"],
                     extra=["--env.variant=novel"],
+                    traces=traces,
                 )
             )
         cells[ARM_LABELS[arm]] = common.pool_sr(evals)
+        strategies[f"{ARM_LABELS[arm]} novel objects"] = common.strategy_summary(traces)
     rows.append({"label": "zero-shot novel objects", "cells": cells})
     table = {
         "title": f"Adaptation: SR (%) after {cfg['adapt_steps']} fine-tuning steps on {cfg['few_shot_episodes']} demonstrations per cell",
@@ -98,7 +104,9 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "notes": [
             f"base checkpoints: trained on {cfg['tasks']} x {cfg['grippers']}; new task {cfg['new_task']} held out",
             "SR: seeds pooled, 95 % Wilson interval, (successes/episodes)",
+            *common.strategy_notes(strategies),
         ],
+        "strategies": strategies,
     }
     common.finish(runner, NAME, table, cfg, seeds)
     return table

@@ -505,6 +505,16 @@ def strategy_summary(traces: Mapping[str, Sequence[Mapping[str, Any] | None]]) -
     return out
 
 
+def strategy_notes(strategies: Mapping[str, Mapping[str, Mapping[str, int]]]) -> list[str]:
+    """One table note per arm: ``label -> cell -> contact mode counts`` (:func:`strategy_summary`)."""
+    return [
+        f"{label} rollouts, contact mode that lifted the object: "
+        + "; ".join(f"{cell}: {counts}" for cell, counts in cells.items())
+        for label, cells in strategies.items()
+        if cells
+    ]
+
+
 def analyze(
     runner: Runner, cfg: Mapping[str, Any], label: str, checkpoint: Path, data: tuple[str, Path]
 ) -> dict[str, Any] | None:

@@ -146,12 +146,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
             f"episodes per cell, {cfg['steps']} steps at batch {cfg['batch_size']}, backbone size {cfg['backbone_size']}",
             "category and gripper-type cells: seeds pooled, 95 % Wilson interval, (successes/episodes); "
             "Avg: mean of the category rates, mean +- std over seeds",
-            *(
-                f"{label} rollouts, contact mode that lifted the object: "
-                + "; ".join(f"{cell}: {counts}" for cell, counts in cells.items())
-                for label, cells in strategies.items()
-                if cells
-            ),
+            *common.strategy_notes(strategies),
         ],
         "strategies": strategies,
     }

@@ -53,10 +53,12 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         for inst in cfg["heldout_instances"]
     }
     rows = []
+    strategies: dict[str, dict[str, dict[str, int]]] = {}
     for ablation in cfg["ablations"]:
         policy = [] if ablation == "full" else [f"--policy.ablation={ablation}"]
         label = "GVLA (full)" if ablation == "full" else f"w/o {ablation.removeprefix('no_')}"
         analyses, evals = [], {inst: [] for inst in cfg["heldout_instances"]}
+        traces: dict[str, list] = {}
         for seed in seeds:
             ckpt = common.train(
                 runner, f"{label} seed {seed}", common.train_args(cfg, data, seed, policy=policy)
@@ -74,9 +76,16 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                 adapted = common.train(runner, f"{label} -> {inst} seed {seed}", aargs)
                 evals[inst].append(
                     common.evaluate(
-                        runner, cfg, f"{label} -> {inst} seed {seed}", adapted, cfg["eval_task"], [inst]
+                        runner,
+                        cfg,
+                        f"{label} -> {inst} seed {seed}",
+                        adapted,
+                        cfg["eval_task"],
+                        [inst],
+                        traces=traces,
                     )
                 )
+        strategies[label] = common.strategy_summary(traces)
         cells: dict[str, Any] = {
             "PE": common.mean_cell((a or {}).get("pe", {}).get("overall") for a in analyses)
         }
@@ -100,7 +109,9 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
             f"adaptation: {cfg['adapt_episodes']} demonstrations per (task, platform) of each held-out instance, "
             f"{cfg['adapt_steps']} steps of --policy.train_mode=gripper from each ablation's checkpoint",
             "SR: seeds pooled, 95 % Wilson interval, (successes/episodes); PE: mean +- std over seeds",
+            *common.strategy_notes(strategies),
         ],
+        "strategies": strategies,
     }
     common.finish(runner, NAME, table, cfg, seeds)
     return table

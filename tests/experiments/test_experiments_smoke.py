@@ -314,6 +314,12 @@ def test_table4_smoke(smoke):
     adapt = [s for s in first["steps"] if s["kind"] == "train" and "robotiq_2f85" in s["label"]]
     assert len(adapt) == 2 and all("--policy.train_mode=gripper" in s["args"] for s in adapt)
     assert all("--policy.adapt_instances=[robotiq_2f85]" in s["args"] for s in adapt)
+    # the contact mode of each adapted rollout, read from the benchmark's traces
+    strategies = json.loads((out / "table4.json").read_text())["strategies"]
+    assert set(strategies) == {"GVLA (full)", "w/o moa"}
+    for cells in strategies.values():
+        assert list(cells) == ["FlatCan__franka_panda__robotiq_2f85"]
+        assert [sum(c.values()) for c in cells.values()] == [1]
 
 
 @pytest.mark.slow  # see SLOW_NOTE
@@ -350,6 +356,14 @@ def test_adaptation_smoke(smoke):
     adapted = {s["label"]: s["args"] for s in first["steps"] if s["kind"] == "train" and "->" in s["label"]}
     assert "--policy.adapt_instances=[robotiq_2f85]" in adapted["gvla -> unseen_gripper seed 0"]
     assert not any(a.startswith("--policy.adapt_instances") for a in adapted["none -> unseen_gripper seed 0"])
+    strategies = json.loads((out / "adaptation.json").read_text())["strategies"]
+    assert set(strategies) == {
+        "GVLA -> unseen_gripper",
+        "gripper-agnostic (none) -> unseen_gripper",
+        "GVLA novel objects",
+        "gripper-agnostic (none) novel objects",
+    }
+    assert sum(strategies["GVLA novel objects"]["FlatCan__franka_panda__franka_hand"].values()) == 1
 
 
 def test_an_interrupted_training_resumes_from_its_last_checkpoint(smoke, tmp_path):
