@@ -131,6 +131,13 @@ def arg_parser(experiment: str, doc: str) -> argparse.ArgumentParser:
         default=1000,
         help="miga-benchmark's start seed (protocol seeds follow from it)",
     )
+    p.add_argument(
+        "--steps",
+        type=int,
+        default=None,
+        help="training steps of every run trained from scratch (default: the scale's); its checkpoints "
+        "stay checkpoints_per_run apart. A budget study, e.g. table2 --steps=3000 --learning_curve",
+    )
     p.add_argument("--dry_run", action="store_true", help="print the steps that would run, run nothing")
     return p
 
@@ -141,6 +148,10 @@ def setup(experiment: str, args: argparse.Namespace) -> tuple[dict[str, Any], Ru
     seeds = parse_seeds(args.seeds) if args.seeds is not None else list(cfg["seeds"])
     if args.device:
         cfg["device"] = args.device
+    if args.steps is not None:
+        if args.steps < 1:
+            raise ExperimentError(f"--steps={args.steps}: must be a positive number of training steps")
+        cfg["steps"] = args.steps
     for backbone, value in (("pi05", args.pretrained_pi05), ("pi0", args.pretrained_pi0)):
         if value:
             cfg.setdefault("pretrained_backbone", {})[backbone] = value

@@ -124,7 +124,26 @@ def test_bad_input_is_refused_before_any_step(tmp_path, capsys):
     assert "--backbones ['pi9']: valid: pi05, pi0" in capsys.readouterr().err
     assert table3.main(["--scale=smoke", f"--dataset={tmp_path}", *base]) == 2
     assert "not a LeRobot dataset folder" in capsys.readouterr().err
+    assert table2.main(["--scale=smoke", "--steps=0", *base]) == 2
+    assert "--steps=0: must be a positive number" in capsys.readouterr().err
     assert not (tmp_path / "s").exists()
+
+
+def test_steps_override_sets_the_budget_and_the_curve(tmp_path):
+    """``--steps`` changes every from-scratch run's budget (its checkpoints stay 4 apart at mini)
+    and ``--learning_curve`` plans one evaluation per intermediate checkpoint."""
+    flags = ["--scale=mini", "--seeds=0", "--backbones=pi05", "--steps=3000", "--learning_curve", "--dry_run"]
+    table = table2.run([*flags, f"--out={tmp_path / 'o'}", f"--store={tmp_path / 's'}"])
+    steps = json.loads((tmp_path / "o" / "run.json").read_text())["steps"]
+    trains = [s for s in steps if s["kind"] == "train"]
+    assert len(trains) == 2 and all(
+        "--steps=3000" in s["args"] and "--save_freq=750" in s["args"] for s in trains
+    )
+    curve = [common._arg_value(s["args"], "--policy.path") for s in steps if "@ step" in s["label"]]
+    assert [p.split("/checkpoints/")[1] for p in curve] == [
+        f"{n:06d}/pretrained_model" for n in (750, 1500, 2250)
+    ] * 2
+    assert "curve" in table
 
 
 # --- plans at every scale --------------------------------------------------------------------------------
