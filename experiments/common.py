@@ -697,10 +697,13 @@ def finish(
     """Write the table (with the run's scale, seeds and step counts) and ``run.json``."""
     summary = runner.summary()
     table.setdefault("notes", [])
-    table["notes"].append(
-        f"scale {cfg['scale']}, training seeds {list(seeds)}, evaluation: miga-benchmark protocol seeds from "
-        f"--seed={cfg['eval_seed']} ({cfg['eval']['n_episodes']} episodes per cell and seed)"
-    )
+    note = f"scale {cfg['scale']}, training seeds {list(seeds)}"
+    if any(r["kind"] == "eval" for r in runner.records):  # table3 only analyses its checkpoints
+        note += (
+            f", evaluation: miga-benchmark protocol seeds from --seed={cfg['eval_seed']} "
+            f"({cfg['eval']['n_episodes']} episodes per cell and seed)"
+        )
+    table["notes"].append(note)
     table["meta"] = {
         "scale": cfg["scale"],
         "seeds": list(seeds),

@@ -423,3 +423,19 @@ def test_an_existing_dataset_replaces_generation(tmp_path):
     assert [s["kind"] for s in steps] == ["train", "eval", "train", "eval"]
     train = steps[0]["args"]
     assert f"--dataset.root={data}" in train and "--dataset.repo_id=me/data" in train
+
+
+def test_only_experiments_that_evaluate_name_the_evaluation_seeds(tmp_path):
+    def last_note(driver, name):
+        return driver.run(
+            [
+                "--scale=mini",
+                "--seeds=0",
+                "--dry_run",
+                f"--out={tmp_path / name}",
+                f"--store={tmp_path / 's'}",
+            ]
+        )["notes"][-1]
+
+    assert "evaluation: miga-benchmark protocol seeds from --seed=1000" in last_note(table2, "t2")
+    assert last_note(table3, "t3") == "scale mini, training seeds [0]"  # analyses only
