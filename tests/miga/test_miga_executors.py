@@ -321,6 +321,10 @@ def _run_group(cmd: list[str], timeout: float, env: dict) -> subprocess.Complete
     return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
 
 
+# slow: a local Ray instance on the 2-core CI machine sometimes takes its whole 600 s budget to
+# start (seen 2026-12-17 in a clean-clone CI run); the process-pool executor test above checks the
+# same dataset equality (local two workers vs one process) in the default run
+@pytest.mark.slow
 @pytest.mark.timeout(900)
 def test_ray_local_instance(tmp_path, reference):
     """``--executor=ray`` on a local Ray instance writes the same dataset as one process.
