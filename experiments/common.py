@@ -430,7 +430,7 @@ def _train_tail(cfg: Mapping[str, Any], steps: int, seed: int) -> list[str]:
         "--dataset.video_backend=pyav",
         f"--steps={steps}",
         f"--batch_size={cfg['batch_size']}",
-        f"--save_freq={max(steps // int(cfg['checkpoints_per_run']), 1)}",
+        f"--save_freq={checkpoint_steps(cfg, steps)[0]}",
         f"--log_freq={cfg['log_freq']}",
         f"--num_workers={cfg['dataloader_workers']}",
         f"--seed={seed}",

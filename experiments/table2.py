@@ -75,8 +75,7 @@ def curve_rows(
     for label, per_step in curve.items():
         cells: dict[str, Any] = {}
         for step, runs in per_step.items():
-            outcomes = [ok for ep in merge_cells(runs).values() for ok in ep]
-            cells[f"step {step}"] = common.sr_cell(sum(outcomes), len(outcomes)) if outcomes else None
+            cells[f"step {step}"] = common.pool_sr(runs)
         rows.append({"label": label, "cells": cells})
     return [f"step {s}" for s in steps], rows
 

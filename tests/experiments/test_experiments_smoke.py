@@ -287,7 +287,9 @@ def test_table2_learning_curve_evaluates_each_saved_checkpoint(smoke):
         "/checkpoints/000001/pretrained_model" in common._arg_value(s["args"], "--policy.path") for s in extra
     )
     # the final column is the table's own evaluation, not a second one
-    assert rows["pi0.5"]["step 2"] == _rows(_table(out, "table2"))["pi0.5"]["Flat"]
+    last = rows["pi0.5"]["step 2"]
+    assert last.pop("per_seed") == [last["k"] / last["n"]]
+    assert last == _rows(_table(out, "table2"))["pi0.5"]["Flat"]
 
 
 def test_checkpoint_steps_follow_save_freq():
@@ -312,6 +314,7 @@ def test_curve_rows_pool_seeds_and_cells():
     cells = rows[0]["cells"]
     assert (cells["step 200"]["k"], cells["step 200"]["n"]) == (1, 4)
     assert (cells["step 800"]["k"], cells["step 800"]["n"]) == (2, 2)
+    assert cells["step 200"]["per_seed"] == [0.5, 0.0]  # one rate per seed that was evaluated
 
 
 @pytest.mark.slow  # see SLOW_NOTE
