@@ -23,6 +23,7 @@ and which nothing here tunes on.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import hashlib
 import json
 import math
@@ -31,7 +32,7 @@ import shutil
 import subprocess
 import sys
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -219,26 +220,34 @@ class Runner:
         if marker.is_file():
             record.update(status="skipped", wall_s=json.loads(marker.read_text()).get("wall_s"))
             return folder
-        full = [tool, *args, f"{output_flag}={folder}"]
-        if kind == "train":
-            ckpt_cfg = folder / CHECKPOINT / "train_config.json"
-            steps = _arg_value(args, "--steps")
-            if _finished_training(folder, steps):
-                self._done(record, marker, full, 0.0, "recovered")  # finished, marker lost
-                return folder
-            if ckpt_cfg.is_file():
-                # --output_dir: the run resumes here even when the store was moved since
-                full = [
-                    tool,
-                    f"--config_path={ckpt_cfg}",
-                    "--resume=true",
-                    f"--steps={steps}",
-                    f"--output_dir={folder}",
-                ]
         if self.dry_run:
+            full = _step_command(kind, tool, args, output_flag, folder)
             record["status"] = "planned"
             print(f"[plan] {kind:8s} {label}: {' '.join(full)}")
             return folder
+        with _step_lock(folder.with_suffix(".lock"), f"{kind} {label}"):
+            return self._run_step(record, kind, label, tool, args, output_flag, folder, marker, log)
+
+    def _run_step(
+        self,
+        record: dict[str, Any],
+        kind: str,
+        label: str,
+        tool: str,
+        args: list[str],
+        output_flag: str,
+        folder: Path,
+        marker: Path,
+        log: Path,
+    ) -> Path:
+        if marker.is_file():  # finished by another experiment while this one waited for it
+            record.update(status="skipped", wall_s=json.loads(marker.read_text()).get("wall_s"))
+            return folder
+        if kind == "train" and _finished_training(folder, _arg_value(args, "--steps")):
+            cmd = [tool, *args, f"{output_flag}={folder}"]
+            self._done(record, marker, cmd, 0.0, "recovered")  # finished, marker lost
+            return folder
+        full = _step_command(kind, tool, args, output_flag, folder)
         if kind in ("train", "eval", "analyze") and "--resume=true" not in full and folder.exists():
             shutil.rmtree(folder)  # started but nothing to resume from
         folder.parent.mkdir(parents=True, exist_ok=True)
@@ -423,6 +432,41 @@ def _schedule(cfg: Mapping[str, Any], steps: int, lr: float | None = None) -> li
         f"--policy.scheduler_warmup_steps={min(int(cfg['warmup_steps']), max(steps // 4, 1))}",
         f"--policy.scheduler_decay_steps={steps}",
     ]
+
+
+def _step_command(kind: str, tool: str, args: Sequence[str], output_flag: str, folder: Path) -> list[str]:
+    """The command line of a step: a training with a checkpoint in its folder resumes from it."""
+    if kind == "train":
+        ckpt_cfg = folder / CHECKPOINT / "train_config.json"
+        if ckpt_cfg.is_file():
+            # --output_dir: the run resumes here even when the store was moved since
+            return [
+                tool,
+                f"--config_path={ckpt_cfg}",
+                "--resume=true",
+                f"--steps={_arg_value(args, '--steps')}",
+                f"--output_dir={folder}",
+            ]
+    return [tool, *args, f"{output_flag}={folder}"]
+
+
+@contextlib.contextmanager
+def _step_lock(path: Path, what: str) -> Iterator[None]:
+    """Hold ``path``'s exclusive lock while a step runs, so that two experiments sharing the store
+    never run the same step at once: the second one waits, then finds the step done."""
+    import fcntl
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("a") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            print(f"[wait] {what}: another process is running this step (lock {path})", flush=True)
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def _train_tail(cfg: Mapping[str, Any], steps: int, seed: int) -> list[str]:

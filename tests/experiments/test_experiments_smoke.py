@@ -98,6 +98,31 @@ def test_runner_skips_finished_steps_and_reports_failures(tmp_path):
     )
 
 
+def test_a_step_another_process_runs_is_waited_for_not_run_twice(tmp_path):
+    import fcntl
+    import threading
+
+    planned = common.Runner(out=tmp_path / "out", store=tmp_path / "store", dry_run=True)
+    folder = planned.step("misc", "write", sys.executable, ["-c", WRITE], "--out")
+    lock = folder.with_suffix(".lock")
+    lock.parent.mkdir(parents=True)
+    runner = common.Runner(out=tmp_path / "out", store=tmp_path / "store")
+    with lock.open("a") as held:  # as another experiment running this step holds it
+        fcntl.flock(held, fcntl.LOCK_EX)
+        waiter = threading.Thread(
+            target=runner.step, args=("misc", "write", sys.executable, ["-c", WRITE], "--out")
+        )
+        waiter.start()
+        waiter.join(timeout=1.0)
+        assert waiter.is_alive() and not folder.exists()  # waiting, not running it
+        folder.with_suffix(".done.json").write_text(json.dumps({"wall_s": 7.0}))  # the other one finishes
+        fcntl.flock(held, fcntl.LOCK_UN)
+    waiter.join(timeout=30)
+    assert not waiter.is_alive()
+    assert runner.records[0]["status"] == "skipped" and runner.records[0]["wall_s"] == 7.0
+    assert not folder.exists()  # its script never ran here
+
+
 def test_a_finished_training_without_its_marker_is_recovered_not_rerun(tmp_path):
     runner = common.Runner(out=tmp_path / "out", store=tmp_path / "store")
     args = ["--policy.type=gvla", "--steps=2"]
