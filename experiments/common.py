@@ -218,55 +218,43 @@ class Runner:
         }
         self.records.append(record)
         if marker.is_file():
-            record.update(status="skipped", wall_s=json.loads(marker.read_text()).get("wall_s"))
-            return folder
+            return self._skip(record, marker, folder)
         if self.dry_run:
             full = _step_command(kind, tool, args, output_flag, folder)
             record["status"] = "planned"
             print(f"[plan] {kind:8s} {label}: {' '.join(full)}")
             return folder
         with _step_lock(folder.with_suffix(".lock"), f"{kind} {label}"):
-            return self._run_step(record, kind, label, tool, args, output_flag, folder, marker, log)
+            if marker.is_file():  # finished by another experiment while this one waited for it
+                return self._skip(record, marker, folder)
+            if kind == "train" and _finished_training(folder, _arg_value(args, "--steps")):
+                cmd = [tool, *args, f"{output_flag}={folder}"]
+                self._done(record, marker, cmd, 0.0, "recovered")  # finished, marker lost
+                return folder
+            full = _step_command(kind, tool, args, output_flag, folder)
+            if kind in ("train", "eval", "analyze") and "--resume=true" not in full and folder.exists():
+                shutil.rmtree(folder)  # started but nothing to resume from
+            print(f"[run ] {kind:8s} {label} -> {folder}  (log: {log})", flush=True)
+            start = time.monotonic()
+            with log.open("a") as fh:
+                fh.write(f"$ {' '.join(full)}\n")
+                fh.flush()
+                proc = subprocess.run(
+                    [_tool(full[0]), *full[1:]], stdout=fh, stderr=subprocess.STDOUT, env=self.env
+                )
+            wall = time.monotonic() - start
+            if proc.returncode != 0:
+                tail = "".join(log.read_text(errors="replace").splitlines(keepends=True)[-40:])
+                raise ExperimentError(
+                    f"step {kind} {label!r} failed (exit {proc.returncode}) after {wall:.0f} s; log {log}:\n{tail}"
+                )
+            self._done(record, marker, full, wall, "ran")
+            print(f"[done] {kind:8s} {label} in {wall:.1f} s", flush=True)
+            return folder
 
-    def _run_step(
-        self,
-        record: dict[str, Any],
-        kind: str,
-        label: str,
-        tool: str,
-        args: list[str],
-        output_flag: str,
-        folder: Path,
-        marker: Path,
-        log: Path,
-    ) -> Path:
-        if marker.is_file():  # finished by another experiment while this one waited for it
-            record.update(status="skipped", wall_s=json.loads(marker.read_text()).get("wall_s"))
-            return folder
-        if kind == "train" and _finished_training(folder, _arg_value(args, "--steps")):
-            cmd = [tool, *args, f"{output_flag}={folder}"]
-            self._done(record, marker, cmd, 0.0, "recovered")  # finished, marker lost
-            return folder
-        full = _step_command(kind, tool, args, output_flag, folder)
-        if kind in ("train", "eval", "analyze") and "--resume=true" not in full and folder.exists():
-            shutil.rmtree(folder)  # started but nothing to resume from
-        folder.parent.mkdir(parents=True, exist_ok=True)
-        print(f"[run ] {kind:8s} {label} -> {folder}  (log: {log})", flush=True)
-        start = time.monotonic()
-        with log.open("a") as fh:
-            fh.write(f"$ {' '.join(full)}\n")
-            fh.flush()
-            proc = subprocess.run(
-                [_tool(full[0]), *full[1:]], stdout=fh, stderr=subprocess.STDOUT, env=self.env
-            )
-        wall = time.monotonic() - start
-        if proc.returncode != 0:
-            tail = "".join(log.read_text(errors="replace").splitlines(keepends=True)[-40:])
-            raise ExperimentError(
-                f"step {kind} {label!r} failed (exit {proc.returncode}) after {wall:.0f} s; log {log}:\n{tail}"
-            )
-        self._done(record, marker, full, wall, "ran")
-        print(f"[done] {kind:8s} {label} in {wall:.1f} s", flush=True)
+    @staticmethod
+    def _skip(record: dict[str, Any], marker: Path, folder: Path) -> Path:
+        record.update(status="skipped", wall_s=json.loads(marker.read_text()).get("wall_s"))
         return folder
 
     def _done(self, record: dict[str, Any], marker: Path, cmd: list[str], wall: float, status: str) -> None:
