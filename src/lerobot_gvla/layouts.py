@@ -31,7 +31,7 @@ from lerobot.lerobot_types import EnvTransition, TransitionKey
 from lerobot.processor import ProcessorStep, ProcessorStepRegistry
 from lerobot.utils.constants import ACTION, OBS_STATE
 
-from lerobot_gvla.miga.schema import LayoutMismatchError, classify_layout, describe_layout
+from lerobot_gvla.miga.schema import LayoutMismatchError, describe_layout, feature_layout
 
 #: ``trained_layout`` entries: what -> feature key
 LAYOUT_KEYS = {"state": OBS_STATE, "action": ACTION}
@@ -44,7 +44,8 @@ NEW_RUN_HINT = (
 
 
 def features_layout(features: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
-    """``{"state": {...}, "action": {...}}``: layout name, names and dimension of LeRobot dataset features."""
+    """``{"state": {...}, "action": {...}}``: layout name, names and dimension of LeRobot dataset features
+    (the layout name by the rule the MiGA writer and tagger record, :func:`~lerobot_gvla.miga.schema.feature_layout`)."""
     out: dict[str, dict[str, Any]] = {}
     for what, key in LAYOUT_KEYS.items():
         ft = features.get(key) or {}
@@ -52,7 +53,7 @@ def features_layout(features: Mapping[str, Mapping[str, Any]]) -> dict[str, dict
         dim = int(shape[0]) if len(shape) == 1 else None
         names = ft.get("names")
         names = [str(n) for n in names] if isinstance(names, list | tuple) else None
-        out[what] = {"layout": classify_layout(key, names, dim), "names": names, "dim": dim}
+        out[what] = {"layout": feature_layout(key, ft), "names": names, "dim": dim}
     return out
 
 

@@ -246,3 +246,36 @@ def test_merge_refuses_different_layouts_before_any_work(joint_sim, synth_datase
     with pytest.raises(Exception, match=r"fps 30.*fps 20|fps 20.*fps 30"):
         aggregate_miga([joint_sim, rec], "me/same_layout", out)
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("feature", "state", "action"),
+    [
+        ({"dtype": "float32", "shape": (6,), "names": list(SO101)}, "joint_pos", "joint_pos"),
+        ({"dtype": "float32", "shape": (6,), "names": None}, "native", "native"),
+        ({"dtype": "int64", "shape": (6,), "names": list(SO101)}, "native", "native"),  # not a float vector
+        ({"dtype": "float32", "shape": (2, 3), "names": None}, "native", "native"),
+    ],
+)
+def test_dataset_writer_and_policy_classify_a_layout_alike(feature, state, action):
+    """``meta/miga.json`` (writer, tagger) and a checkpoint's ``trained_layout`` use one rule per feature."""
+    from lerobot_gvla.layouts import features_layout
+    from lerobot_gvla.miga.schema import features_layouts
+
+    features = {"observation.state": feature, "action": feature}
+    assert features_layouts(features) == (state, action)
+    policy_side = features_layout(features)
+    assert (policy_side["state"]["layout"], policy_side["action"]["layout"]) == (state, action)
+
+
+def test_eef_layouts_are_named_alike_on_both_sides():
+    from lerobot_gvla.layouts import features_layout
+    from lerobot_gvla.miga.schema import ACTION_LAYOUT, STATE_LAYOUT, features_layouts
+
+    features = {
+        "observation.state": {"dtype": "float32", "shape": (8,), "names": None},  # unnamed, as older tags
+        "action": {"dtype": "float32", "shape": (7,), "names": None},
+    }
+    assert features_layouts(features) == (STATE_LAYOUT, ACTION_LAYOUT)
+    assert features_layout(features)["state"]["layout"] == STATE_LAYOUT
+    assert features_layout(features)["action"]["layout"] == ACTION_LAYOUT

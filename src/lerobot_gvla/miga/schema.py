@@ -270,15 +270,21 @@ def classify_layout(key: str, names: object, dim: int | None) -> str:
     return NATIVE_LAYOUT
 
 
+def feature_layout(key: str, feature: Mapping | None) -> str:
+    """The layout of one LeRobot feature spec of ``key``: a 1-D float vector is classified by
+    :func:`classify_layout`; anything else (missing, images, integer or multi-dimensional) is ``native``."""
+    ft = feature or {}
+    shape = list(ft.get("shape") or [])
+    if "float" not in str(ft.get("dtype")) or len(shape) != 1:
+        return NATIVE_LAYOUT
+    return classify_layout(key, ft.get("names"), int(shape[0]))
+
+
 def features_layouts(features: Mapping[str, Mapping]) -> tuple[str, str]:
-    """``(state layout, action layout)`` of a LeRobot ``features`` dict (see :func:`classify_layout`)."""
-    out = []
-    for key in (STATE_KEY, ACTION_KEY):
-        ft = features.get(key) or {}
-        shape = list(ft.get("shape") or [])
-        ok = "float" in str(ft.get("dtype")) and len(shape) == 1
-        out.append(classify_layout(key, ft.get("names"), int(shape[0])) if ok else NATIVE_LAYOUT)
-    return out[0], out[1]
+    """``(state layout, action layout)`` of a LeRobot ``features`` dict (see :func:`feature_layout`)."""
+    return feature_layout(STATE_KEY, features.get(STATE_KEY)), feature_layout(
+        ACTION_KEY, features.get(ACTION_KEY)
+    )
 
 
 def describe_layout(layout: str, names: Sequence[str] | None, dim: int | None = None) -> str:
