@@ -276,7 +276,7 @@ class _WorkerWatch(threading.Thread):
 
     datatrove's local executor hands tasks to a ``multiprocess`` pool, which replaces a dead
     worker but never returns its task: the run would wait forever. A replacement worker is the
-    sign; the watch then interrupts the driver (SIGINT to itself), which stops the pool.
+    sign; the watch then interrupts the driver (SIGINT to its main thread), which stops the pool.
     """
 
     def __init__(self, workers: int) -> None:
@@ -292,7 +292,9 @@ class _WorkerWatch(threading.Thread):
             names |= {p.name for p in multiprocess.active_children() if "PoolWorker" in p.name}
             if len(names) > self.workers:
                 self.died = True
-                os.kill(os.getpid(), signal.SIGINT)
+                # To the main thread itself: a process-wide kill() may be delivered to another thread,
+                # which leaves the main thread asleep in the pool's wait and the run hung.
+                signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
                 return
 
     def stop(self) -> None:
