@@ -152,8 +152,13 @@ def test_a_worker_killed_mid_shard_is_an_error_then_resumes(tmp_path, reference,
 
     killer = threading.Thread(target=kill_a_writer, daemon=True)
     killer.start()
-    with pytest.raises(MigaFormatError, match="a worker process died while writing a shard"):
-        generate(_plan(num_shards=6), root, executor=ExecutorOptions(num_workers=2), keep_parts=True)
+    # a SIGINT handler that only sets a flag, as LeRobot's ProcessSignalHandler installs in-process
+    previous = signal.signal(signal.SIGINT, lambda *_: None)
+    try:
+        with pytest.raises(MigaFormatError, match="a worker process died while writing a shard"):
+            generate(_plan(num_shards=6), root, executor=ExecutorOptions(num_workers=2), keep_parts=True)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     killer.join()
     assert killed and not root.exists()
     done = _completions(parts)

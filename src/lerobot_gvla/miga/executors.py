@@ -307,6 +307,9 @@ def _run_watched(gen, opts: ExecutorOptions, gen_logs: Path) -> None:
     if opts.executor != "local" or workers <= 1 or threading.current_thread() is not threading.main_thread():
         gen.run()
         return
+    # The watch's SIGINT must raise KeyboardInterrupt here even where the process installed its own
+    # SIGINT handler before (LeRobot's ProcessSignalHandler only sets a flag): the default, for the run.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     watch = _WorkerWatch(workers)
     watch.start()
     try:
@@ -320,6 +323,7 @@ def _run_watched(gen, opts: ExecutorOptions, gen_logs: Path) -> None:
         ) from None
     finally:
         watch.stop()
+        signal.signal(signal.SIGINT, previous)
 
 
 # --- stages -------------------------------------------------------------------------------------------
