@@ -131,8 +131,19 @@ def test_failed_shard_resumes_without_loss_or_duplicates(tmp_path, reference, mo
     assert validate_dataset(root) == []
 
 
+def _flag_only_handler(signum, frame) -> None:
+    """A SIGINT handler that only records the signal, as LeRobot's ProcessSignalHandler installs."""
+
+
 @pytest.mark.timeout(600)  # without the worker watch, datatrove's pool would wait for the lost task forever
-def test_a_worker_killed_mid_shard_is_an_error_then_resumes(tmp_path, reference, monkeypatch):
+@pytest.mark.parametrize(
+    "sigint_before",
+    # a flag-only handler installed in-process; SIGINT ignored, as a job that a non-interactive shell
+    # starts in the background (`cmd &`) inherits it: both swallowed the watch's interrupt before
+    [_flag_only_handler, signal.SIG_IGN],
+    ids=["flag_only_handler", "ignored"],
+)
+def test_a_worker_killed_mid_shard_is_an_error_then_resumes(tmp_path, reference, monkeypatch, sigint_before):
     """SIGKILL one of two local workers while it writes a shard (as the OOM killer would)."""
     import multiprocess
 
@@ -152,12 +163,12 @@ def test_a_worker_killed_mid_shard_is_an_error_then_resumes(tmp_path, reference,
 
     killer = threading.Thread(target=kill_a_writer, daemon=True)
     killer.start()
-    # a SIGINT handler that only sets a flag, as LeRobot's ProcessSignalHandler installs in-process
-    previous = signal.signal(signal.SIGINT, lambda *_: None)
+    previous = signal.signal(signal.SIGINT, sigint_before)
     try:
         with pytest.raises(MigaFormatError, match="a worker process died while writing a shard"):
             generate(_plan(num_shards=6), root, executor=ExecutorOptions(num_workers=2), keep_parts=True)
     finally:
+        assert signal.getsignal(signal.SIGINT) is sigint_before  # the run put the caller's back
         signal.signal(signal.SIGINT, previous)
     killer.join()
     assert killed and not root.exists()

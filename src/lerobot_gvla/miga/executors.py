@@ -307,8 +307,9 @@ def _run_watched(gen, opts: ExecutorOptions, gen_logs: Path) -> None:
     if opts.executor != "local" or workers <= 1 or threading.current_thread() is not threading.main_thread():
         gen.run()
         return
-    # The watch's SIGINT must raise KeyboardInterrupt here even where the process installed its own
-    # SIGINT handler before (LeRobot's ProcessSignalHandler only sets a flag): the default, for the run.
+    # The watch's SIGINT must raise KeyboardInterrupt here whatever the process had before: a handler
+    # that only sets a flag (LeRobot's ProcessSignalHandler), or SIGINT ignored (a job a non-interactive
+    # shell starts with `&` inherits SIG_IGN). Python's default handler, for the run.
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     watch = _WorkerWatch(workers)
     watch.start()
