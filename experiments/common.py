@@ -10,7 +10,10 @@
   it. A finished step leaves ``<hash>.done.json`` (the command, wall time) and ``<hash>.log``; a
   re-run skips it. An interrupted training resumes from its last checkpoint
   (``--resume=true``); an interrupted generation resumes its unfinished shards; an interrupted
-  evaluation or analysis starts over.
+  evaluation or analysis starts over. Two drivers may share a store: a step the other one is
+  running waits until the end of the pass (``--busy=later``, the default), together with the steps
+  that read its outputs, and a second pass then waits for it and writes the tables; ``--busy=wait``
+  waits for each such step where it stands.
 * **Tables** (:func:`write_table`): JSON + Markdown + PNG; success rates carry their pooled counts
   and 95 % Wilson intervals, metrics their mean and standard deviation over training seeds.
 
@@ -42,6 +45,8 @@ SCALES = ("smoke", "mini", "full")
 BIN = Path(sys.executable).parent
 CHECKPOINT = Path("checkpoints") / "last" / "pretrained_model"
 DEFAULT_REPO_ID = "local/miga_exp"
+#: what a step does when another process holds its lock: come back to it after the other steps, or wait
+BUSY_MODES = ("later", "wait")
 
 
 class ExperimentError(RuntimeError):
@@ -139,6 +144,13 @@ def arg_parser(experiment: str, doc: str) -> argparse.ArgumentParser:
         help="training steps of every run trained from scratch (default: the scale's); its checkpoints "
         "stay checkpoints_per_run apart. A budget study, e.g. table2 --steps=3000 --learning_curve",
     )
+    p.add_argument(
+        "--busy",
+        default="later",
+        help="a step another process (a second driver on the same --store) is running: 'later' runs "
+        "the other steps first and waits for it in a second pass; 'wait' waits for it there and then "
+        "(default: later)",
+    )
     p.add_argument("--dry_run", action="store_true", help="print the steps that would run, run nothing")
     return p
 
@@ -146,6 +158,8 @@ def arg_parser(experiment: str, doc: str) -> argparse.ArgumentParser:
 def setup(experiment: str, args: argparse.Namespace) -> tuple[dict[str, Any], Runner, list[int]]:
     """The config, the runner and the training seeds of a parsed command line (input checked first)."""
     cfg = load_config(experiment, args.scale)
+    if args.busy not in BUSY_MODES:
+        raise ExperimentError(f"--busy={args.busy!r}: valid: {', '.join(BUSY_MODES)}")
     seeds = parse_seeds(args.seeds) if args.seeds is not None else list(cfg["seeds"])
     if args.device:
         cfg["device"] = args.device
@@ -166,8 +180,16 @@ def setup(experiment: str, args: argparse.Namespace) -> tuple[dict[str, Any], Ru
     cfg["dataset_override"] = str(Path(args.dataset).resolve()) if args.dataset else None
     cfg["heldout_override"] = str(Path(args.heldout_dataset).resolve()) if args.heldout_dataset else None
     cfg["dataset_repo_id"] = args.dataset_repo_id
-    runner = Runner(out=out, store=store, dry_run=args.dry_run, experiment=experiment, scale=args.scale)
+    runner = Runner(
+        out=out, store=store, dry_run=args.dry_run, experiment=experiment, scale=args.scale, busy=args.busy
+    )
+    _STARTED.append(runner)
     return cfg, runner, seeds
+
+
+#: the runners :func:`setup` made in this process, newest last: :func:`main_wrapper` reads whether
+#: any of them left steps for a second pass
+_STARTED: list[Runner] = []
 
 
 # --- resumable steps ---------------------------------------------------------------------------------
@@ -188,11 +210,20 @@ class Runner:
     """Runs the steps of one experiment invocation, skipping those a previous invocation finished."""
 
     def __init__(
-        self, out: Path, store: Path, dry_run: bool = False, experiment: str = "", scale: str = ""
+        self,
+        out: Path,
+        store: Path,
+        dry_run: bool = False,
+        experiment: str = "",
+        scale: str = "",
+        busy: str = "wait",
     ) -> None:
-        self.out, self.store, self.dry_run = Path(out), Path(store), dry_run
+        if busy not in BUSY_MODES:
+            raise ExperimentError(f"busy={busy!r}: valid: {', '.join(BUSY_MODES)}")
+        self.out, self.store, self.dry_run, self.busy = Path(out), Path(store), dry_run, busy
         self.experiment, self.scale = experiment, scale
         self.records: list[dict[str, Any]] = []
+        self.deferred: list[Path] = []  # folders of steps left for the second pass (busy="later")
         self.env = dict(
             os.environ, HF_HUB_OFFLINE=os.environ.get("HF_HUB_OFFLINE", "1"), WANDB_MODE="disabled"
         )
@@ -202,7 +233,9 @@ class Runner:
         """Run ``tool args --<output_flag>=<folder>`` unless done; return the folder.
 
         The folder is ``<store>/<kind>/<hash of tool and args>``, so the same command in another
-        experiment finds the same outputs.
+        experiment finds the same outputs. With ``busy="later"``, a step whose lock another process
+        holds is left for later (status ``deferred``, nothing run), and so is a step whose arguments
+        name a deferred step's folder (it would read outputs still being made).
         """
         args = list(args)
         key = hashlib.sha1(json.dumps([tool, args]).encode()).hexdigest()[:12]
@@ -224,7 +257,13 @@ class Runner:
             record["status"] = "planned"
             print(f"[plan] {kind:8s} {label}: {' '.join(full)}")
             return folder
-        with _step_lock(folder.with_suffix(".lock"), f"{kind} {label}"):
+        if self.busy == "later":
+            source = next((d for d in self.deferred if any(str(d) in a for a in args)), None)
+            if source is not None:
+                return self._defer(record, folder, f"it reads {source}, which another process is making")
+        with _step_lock(folder.with_suffix(".lock"), f"{kind} {label}", wait=self.busy == "wait") as held:
+            if not held:
+                return self._defer(record, folder, "another process is running it")
             if marker.is_file():  # finished by another experiment while this one waited for it
                 return self._skip(record, marker, folder)
             if kind == "train" and _finished_training(folder, _arg_value(args, "--steps")):
@@ -251,6 +290,23 @@ class Runner:
             self._done(record, marker, full, wall, "ran")
             print(f"[done] {kind:8s} {label} in {wall:.1f} s", flush=True)
             return folder
+
+    @property
+    def incomplete(self) -> bool:
+        """Whether some step's outputs are missing by design: a dry run, or steps left for later."""
+        return self.dry_run or bool(self.deferred)
+
+    def ready(self, folder: Path) -> bool:
+        """Whether the step of ``folder`` has finished (its outputs are complete and may be read)."""
+        return Path(folder).with_suffix(".done.json").is_file()
+
+    def _defer(self, record: dict[str, Any], folder: Path, why: str) -> Path:
+        record["status"] = "deferred"
+        self.deferred.append(folder)
+        print(
+            f"[later] {record['kind']:8s} {record['label']}: {why}; back to it after the others", flush=True
+        )
+        return folder
 
     @staticmethod
     def _skip(record: dict[str, Any], marker: Path, folder: Path) -> Path:
@@ -439,9 +495,10 @@ def _step_command(kind: str, tool: str, args: Sequence[str], output_flag: str, f
 
 
 @contextlib.contextmanager
-def _step_lock(path: Path, what: str) -> Iterator[None]:
+def _step_lock(path: Path, what: str, wait: bool = True) -> Iterator[bool]:
     """Hold ``path``'s exclusive lock while a step runs, so that two experiments sharing the store
-    never run the same step at once: the second one waits, then finds the step done."""
+    never run the same step at once: the second one waits (then finds the step done), or, with
+    ``wait=False``, gets ``False`` at once and holds nothing."""
     import fcntl
 
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -449,10 +506,13 @@ def _step_lock(path: Path, what: str) -> Iterator[None]:
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
+            if not wait:
+                yield False
+                return
             print(f"[wait] {what}: another process is running this step (lock {path})", flush=True)
             fcntl.flock(fh, fcntl.LOCK_EX)
         try:
-            yield
+            yield True
         finally:
             fcntl.flock(fh, fcntl.LOCK_UN)
 
@@ -521,7 +581,7 @@ def evaluate(
         args.append(f"--env.episode_length={ev['episode_length']}")
     args += list(extra)
     folder = runner.step("eval", label, "miga-benchmark", args, "--output_dir")
-    info = read_json(folder / "eval_info.json")
+    info = read_json(folder / "eval_info.json") if runner.ready(folder) else None
     if info is None:
         return None
     from lerobot_gvla.benchmark.rollup import cell_successes
@@ -575,7 +635,7 @@ def analyze(
         "--seed=0",
     ]
     folder = runner.step("analyze", label, "gvla-analyze", args, "--output_dir")
-    result = read_json(folder / "analysis.json")
+    result = read_json(folder / "analysis.json") if runner.ready(folder) else None
     if result is not None:
         result["_dir"] = str(folder)
     return result
@@ -747,6 +807,9 @@ def finish(
         n = len(runner.records)
         print(f"[plan] {name}: {n} steps, {summary['counts']}; nothing run")
         return {}
+    if runner.deferred:
+        print(f"[later] {name}: steps {summary['counts']}; the table waits for the deferred steps")
+        return {}
     paths = write_table(runner.out, name, table)
     print(
         f"{name}: steps {summary['counts']}, {summary['wall_s']:.0f} s of step wall time; wrote {paths['md']}"
@@ -755,9 +818,19 @@ def finish(
 
 
 def main_wrapper(fn: Any, argv: Sequence[str] | None) -> int:
-    """Run a driver's body, turning :class:`ExperimentError` into exit code 2 with one message."""
+    """Run a driver's body, turning :class:`ExperimentError` into exit code 2 with one message.
+
+    When the pass left steps that another process was running (``--busy=later``), a second pass
+    with ``--busy=wait`` waits for them, skips every finished step and writes the tables.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
+        _STARTED.clear()
         fn(argv)
+        deferred = sum(len(r.deferred) for r in _STARTED)
+        if deferred:
+            print(f"[later] {deferred} steps were left for another process: second pass", flush=True)
+            fn([*argv, "--busy=wait"])
     except ExperimentError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -131,7 +131,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                         )
                     per_step.setdefault(saved_steps[-1], []).append(final)
             strategies[label] = common.strategy_summary(traces)
-    columns, rows = table_rows(results) if not runner.dry_run else ([], [])
+    columns, rows = table_rows(results) if not runner.incomplete else ([], [])
     paper = json.loads((common.CONFIG_DIR / f"{NAME}.json").read_text())["paper"]
     table = {
         "title": "Table 2: success rate (%) of GVLA vs the gripper-agnostic backbone",
@@ -151,7 +151,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
     }
     common.finish(runner, NAME, table, cfg, seeds)
     if args.learning_curve:
-        columns, rows = curve_rows(curve) if not runner.dry_run else ([], [])
+        columns, rows = curve_rows(curve) if not runner.incomplete else ([], [])
         table["curve"] = {
             "title": "Table 2 learning curve: success rate (%) at each saved checkpoint",
             "columns": columns,
@@ -164,7 +164,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                 "95 % Wilson interval",
             ],
         }
-        if not runner.dry_run:
+        if not runner.incomplete:
             common.write_table(runner.out, f"{NAME}_curve", table["curve"])
     return table
 

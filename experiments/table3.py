@@ -79,7 +79,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                 targs = common.train_args(cfg, data, seed, tokenizer=tokenizer, policy=policy)
                 ckpt = common.train(runner, f"{label} seed {seed}", targs)
                 analyses.append(common.analyze(runner, cfg, f"{label} seed {seed}", ckpt, heldout))
-            if not runner.dry_run:
+            if not runner.incomplete:
                 copy_heatmaps(runner.out, label, analyses, seeds)
             rows.append({"label": label, "cells": metric_cells(analyses)})
     paper = json.loads((common.CONFIG_DIR / f"{NAME}.json").read_text())["paper"]

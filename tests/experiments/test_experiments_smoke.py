@@ -12,6 +12,7 @@ import json
 import math
 import shutil
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -121,6 +122,92 @@ def test_a_step_another_process_runs_is_waited_for_not_run_twice(tmp_path):
     assert not waiter.is_alive()
     assert runner.records[0]["status"] == "skipped" and runner.records[0]["wall_s"] == 7.0
     assert not folder.exists()  # its script never ran here
+
+
+#: copies ``--src``'s ``x`` into its own output folder: fails unless the step that writes ``--src`` ran first
+COPY = (
+    "import sys, pathlib; a = dict(x.split('=', 1) for x in sys.argv[1:]); p = pathlib.Path(a['--out']); "
+    "p.mkdir(parents=True); (p / 'x').write_text((pathlib.Path(a['--src']) / 'x').read_text() + '+')"
+)
+
+
+def _held(lock: Path):
+    """Hold ``lock`` as another experiment running that step would (returns the open file)."""
+    import fcntl
+
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    fh = lock.open("a")
+    fcntl.flock(fh, fcntl.LOCK_EX)
+    return fh
+
+
+def test_a_busy_step_and_its_readers_are_left_for_later_and_the_rest_runs(tmp_path):
+    planned = common.Runner(out=tmp_path / "out", store=tmp_path / "store", dry_run=True)
+    busy = planned.step("misc", "busy", sys.executable, ["-c", WRITE], "--out")
+    held = _held(busy.with_suffix(".lock"))
+    try:
+        runner = common.Runner(out=tmp_path / "out", store=tmp_path / "store", busy="later")
+        assert runner.step("misc", "busy", sys.executable, ["-c", WRITE], "--out") == busy
+        reader = runner.step("misc", "reader", sys.executable, ["-c", COPY, f"--src={busy}"], "--out")
+        other = runner.step("misc", "other", sys.executable, ["-c", WRITE, "--other"], "--out")
+    finally:
+        held.close()
+    assert [r["status"] for r in runner.records] == ["deferred", "deferred", "ran"]
+    assert runner.deferred == [busy, reader] and runner.incomplete
+    assert not busy.exists() and not reader.exists() and (other / "x").read_text() == "1"
+    assert not runner.ready(busy) and runner.ready(other)
+    with pytest.raises(common.ExperimentError, match=r"busy='soon': valid: later, wait"):
+        common.Runner(out=tmp_path / "out", store=tmp_path / "store", busy="soon")
+
+
+def test_a_second_pass_waits_for_the_deferred_steps_then_writes_the_table(tmp_path, capsys):
+    """The driver's own entry point (main_wrapper): pass 1 runs what is free, pass 2 waits for the
+    step the other process holds, runs it (the other one gave up) and its reader, then the table."""
+    import threading
+
+    store, out = tmp_path / "store", tmp_path / "out"
+    busy = common.Runner(out=out, store=store, dry_run=True).step(
+        "misc", "busy", sys.executable, ["-c", WRITE], "--out"
+    )
+
+    def driver(argv):
+        args = common.arg_parser("table3", "").parse_args(argv)
+        cfg, runner, seeds = common.setup("table3", args)
+        first = runner.step("misc", "busy", sys.executable, ["-c", WRITE], "--out")
+        second = runner.step("misc", "reader", sys.executable, ["-c", COPY, f"--src={first}"], "--out")
+        runner.step("misc", "other", sys.executable, ["-c", WRITE, "--other"], "--out")
+        value = (second / "x").read_text() if runner.ready(second) else None
+        table = {"title": "t", "columns": ["x"], "rows": [{"label": "r", "cells": {"x": value}}]}
+        common.finish(runner, "t", table, cfg, seeds)
+
+    held = _held(busy.with_suffix(".lock"))
+    codes = []
+    thread = threading.Thread(
+        target=lambda: codes.append(
+            common.main_wrapper(driver, ["--scale=smoke", f"--out={out}", f"--store={store}"])
+        )
+    )
+    thread.start()
+    try:
+        deadline = time.time() + 120
+        while not (out / "run.json").is_file() and time.time() < deadline:  # pass 1 wrote its summary
+            time.sleep(0.1)
+        first = json.loads((out / "run.json").read_text())
+        assert first["counts"] == {"deferred": 2, "ran": 1}, first["counts"]
+        thread.join(timeout=2.0)
+        assert thread.is_alive() and not busy.exists() and not (out / "t.json").exists()  # waiting
+    finally:
+        held.close()  # the other process stopped without finishing the step
+    thread.join(timeout=120)
+    assert not thread.is_alive() and codes == [0]
+    second = json.loads((out / "run.json").read_text())
+    assert [(s["label"], s["status"]) for s in second["steps"]] == [
+        ("busy", "ran"),
+        ("reader", "ran"),
+        ("other", "skipped"),
+    ]
+    assert json.loads((out / "t.json").read_text())["rows"][0]["cells"]["x"] == "1+"
+    assert "second pass" in capsys.readouterr().out
 
 
 def test_a_finished_training_without_its_marker_is_recovered_not_rerun(tmp_path):
