@@ -99,17 +99,24 @@ def test_runner_skips_finished_steps_and_reports_failures(tmp_path):
     )
 
 
+def _held(lock: Path):
+    """Hold ``lock`` as another experiment running that step would (returns the open file)."""
+    import fcntl
+
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    fh = lock.open("a")
+    fcntl.flock(fh, fcntl.LOCK_EX)
+    return fh
+
+
 def test_a_step_another_process_runs_is_waited_for_not_run_twice(tmp_path):
     import fcntl
     import threading
 
     planned = common.Runner(out=tmp_path / "out", store=tmp_path / "store", dry_run=True)
     folder = planned.step("misc", "write", sys.executable, ["-c", WRITE], "--out")
-    lock = folder.with_suffix(".lock")
-    lock.parent.mkdir(parents=True)
     runner = common.Runner(out=tmp_path / "out", store=tmp_path / "store")
-    with lock.open("a") as held:  # as another experiment running this step holds it
-        fcntl.flock(held, fcntl.LOCK_EX)
+    with _held(folder.with_suffix(".lock")) as held:
         waiter = threading.Thread(
             target=runner.step, args=("misc", "write", sys.executable, ["-c", WRITE], "--out")
         )
@@ -129,16 +136,6 @@ COPY = (
     "import sys, pathlib; a = dict(x.split('=', 1) for x in sys.argv[1:]); p = pathlib.Path(a['--out']); "
     "p.mkdir(parents=True); (p / 'x').write_text((pathlib.Path(a['--src']) / 'x').read_text() + '+')"
 )
-
-
-def _held(lock: Path):
-    """Hold ``lock`` as another experiment running that step would (returns the open file)."""
-    import fcntl
-
-    lock.parent.mkdir(parents=True, exist_ok=True)
-    fh = lock.open("a")
-    fcntl.flock(fh, fcntl.LOCK_EX)
-    return fh
 
 
 def test_a_busy_step_and_its_readers_are_left_for_later_and_the_rest_runs(tmp_path):
