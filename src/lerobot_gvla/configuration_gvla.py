@@ -188,7 +188,7 @@ class GVLAConfig(PreTrainedConfig):
     # --- multi-gripper tokenizer (paper eq. 1-2) --------------------------------------------------
     gripper_tokenizer: str = "gvla"  # gvla | none | mlp | vqvae | language | noise | padding
     # Prompt lengths p_r, p_g, p_u; None: 4 each at full size, 1 each at tiny size (where every
-    # prefix token costs ~0.5 % of a training step).
+    # prefix token costs about half a percent of a training step).
     platform_prompt_len: int | None = None
     type_prompt_len: int | None = None
     instance_prompt_len: int | None = None

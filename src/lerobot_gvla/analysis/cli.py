@@ -21,6 +21,8 @@ from pathlib import Path
 
 import draccus
 
+from .settings import AnalysisSettings, settings_of
+
 
 @dataclass
 class PolicyArgs:
@@ -37,33 +39,16 @@ class DatasetArgs:
     root: str | None = None
     # the held-out episodes to analyse (default: every episode)
     episodes: list[int] | None = None
-    # or: the last fraction of each gripper instance's episodes (e.g. 0.2 after a train split of the first 80 %)
+    # or: the last fraction of each gripper instance's episodes (e.g. 0.2 after a train split of the first 80 percent)
     heldout_fraction: float | None = None
     video_backend: str | None = None
 
 
 @dataclass
-class AnalyzeConfig:
+class AnalyzeConfig(AnalysisSettings):
     policy: PolicyArgs = field(default_factory=PolicyArgs)
     dataset: DatasetArgs = field(default_factory=DatasetArgs)
     output_dir: str = "outputs/analysis"
-    batch_size: int = 8
-    # at most this many frames (evenly spread over the selection); None: all of them
-    max_samples: int | None = 256
-    # every n-th frame of the selected episodes
-    frame_stride: int = 1
-    seed: int = 0
-    # CAPD's gripper identities ("instance" keeps each sample's platform, or "platform/instance");
-    # default: the grippers of the checkpoint's training dataset (train_config.json), else those analysed
-    capd_grippers: list[str] | None = None
-    # GCS's fixed identity fed to every sample ("platform/instance" or "instance"); default: the first CAPD gripper
-    fixed_gripper: str | None = None
-    # the probe's held-out gripper instance (its type must have another instance in the data); default: chosen
-    probe_holdout: str | None = None
-    # VLM pooling: "observation" (image + language tokens) or "all" (gripper prompt tokens too)
-    probe_pool: str = "observation"
-    probe_l2: float = 1e-2
-    progress: bool = True
 
 
 def analyze(cfg: AnalyzeConfig) -> dict:
@@ -89,16 +74,7 @@ def analyze(cfg: AnalyzeConfig) -> dict:
         heldout_fraction=cfg.dataset.heldout_fraction,
         device=cfg.policy.device,
         video_backend=cfg.dataset.video_backend,
-        batch_size=cfg.batch_size,
-        max_samples=cfg.max_samples,
-        frame_stride=cfg.frame_stride,
-        seed=cfg.seed,
-        capd_grippers=cfg.capd_grippers,
-        fixed_gripper=cfg.fixed_gripper,
-        probe_holdout=cfg.probe_holdout,
-        probe_pool=cfg.probe_pool,
-        probe_l2=cfg.probe_l2,
-        progress=cfg.progress,
+        **settings_of(cfg),
     )
     if opts.probe_pool not in ("observation", "all"):
         raise AnalysisError(f"--probe_pool={opts.probe_pool!r}; valid: observation, all")

@@ -44,12 +44,13 @@ from .data import (
 )
 from .encodings import gripper_encodings
 from .grippers import GripperSpec, parse_gripper, parse_grippers
+from .settings import AnalysisSettings
 
 logger = logging.getLogger(__name__)
 
 
-@dataclass
-class AnalysisOptions:
+@dataclass(kw_only=True)
+class AnalysisOptions(AnalysisSettings):
     """What to analyse (the CLI's flags, without the plotting / output parts)."""
 
     policy_path: str
@@ -59,16 +60,6 @@ class AnalysisOptions:
     heldout_fraction: float | None = None
     device: str | None = None
     video_backend: str | None = None
-    batch_size: int = 8
-    max_samples: int | None = 256
-    frame_stride: int = 1
-    seed: int = 0
-    capd_grippers: list[str] | None = None
-    fixed_gripper: str | None = None
-    probe_holdout: str | None = None
-    probe_pool: str = "observation"
-    probe_l2: float = 1e-2
-    progress: bool = True
     notes: list[str] = field(default_factory=list)
 
 
