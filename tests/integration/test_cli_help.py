@@ -6,7 +6,6 @@ argparse %-formats each help string, so a config comment with a stray ``%`` (``8
 
 from __future__ import annotations
 
-import sys
 import tomllib
 from importlib.metadata import entry_points
 from pathlib import Path
@@ -26,13 +25,10 @@ def test_every_project_script_is_installed():
 
 
 @pytest.mark.parametrize("name", OUR_SCRIPTS)
-def test_project_script_help(name: str, monkeypatch, capsys):
-    (entry,) = [ep for ep in entry_points(group="console_scripts") if ep.name == name]
-    monkeypatch.setattr(sys, "argv", [name, "--help"])
-    with pytest.raises(SystemExit) as done:
-        entry.load()()
-    assert done.value.code in (0, None)
-    out = capsys.readouterr().out
+def test_project_script_help(name: str):
+    # a subprocess, as a user runs it: a main called in-process configures the root logger and
+    # would change what later tests' caplog sees
+    out = run_console_script(name, "--help", timeout=300)
     assert "usage:" in out and "--help" in out
 
 

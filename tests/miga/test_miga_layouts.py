@@ -236,6 +236,8 @@ def test_merge_refuses_different_layouts_before_any_work(joint_sim, synth_datase
     # a real joint-position recording (30 fps) and eef sim data: the layouts are named, nothing written
     rec = _so101_recording(tmp_path / "rec", "me/so101_rec")
     tagger.tag_dataset(rec, platform="so101", gripper="so101_jaw")
+    # drop what writing the recording printed (datasets' progress bars show once a step runs slow)
+    capsys.readouterr()
     code = merge_main(["--repo_id=me/mixed", f"--root={out}", f"--sources=[{eef},{rec}]"])
     line = capsys.readouterr().err.strip()
     assert code == 2 and "\n" not in line and not out.exists()
