@@ -696,8 +696,10 @@ def format_cell(cell: Any) -> str:
         lo, hi = cell["ci95"]
         return f"{100 * cell['rate']:.1f} [{100 * lo:.1f}, {100 * hi:.1f}] ({cell['k']}/{cell['n']})"
     if isinstance(cell, Mapping) and "mean" in cell:
-        text = f"{cell['mean']:.3f}"
-        return text + (f" ± {cell['std']:.3f} ({cell['n']} seeds)" if cell["n"] > 1 else "")
+        # percentages (LPA, SR) read at one decimal; PE, CAPD, GCS and S_type live below 10 and need three
+        digits = 1 if abs(cell["mean"]) >= 10 else 3
+        text = f"{cell['mean']:.{digits}f}"
+        return text + (f" ± {cell['std']:.{digits}f} ({cell['n']} seeds)" if cell["n"] > 1 else "")
     if isinstance(cell, float):
         return f"{cell:.4g}"
     return str(cell)

@@ -65,6 +65,7 @@ def test_mean_cell_and_write_table(tmp_path):
         "rows": [
             {"label": "a", "cells": {"SR": common.sr_cell(3, 10), "PE": m, "note": "not available: x"}},
             {"label": "b", "cells": {"SR": common.sr_cell(10, 10), "PE": 0.5}},
+            {"label": "c", "cells": {"PE": common.mean_cell([80.0, 84.1, 77.2])}},
         ],
         "paper": {"a (paper)": {"PE": 0.032}},
     }
@@ -72,6 +73,7 @@ def test_mean_cell_and_write_table(tmp_path):
     md = paths["md"].read_text()
     assert "| a | 30.0 [10.8, 60.3] (3/10) | 2.000 ± 1.000 (3 seeds) | not available: x |" in md
     assert "| b | 100.0 [72.2, 100.0] (10/10) | 0.5 | - |" in md
+    assert "| c | - | 80.4 ± 3.5 (3 seeds) | - |" in md  # a percentage: one decimal
     assert "| a (paper) | - | 0.032 | - |" in md
     assert json.loads(paths["json"].read_text())["rows"][0]["cells"]["SR"]["k"] == 3
     assert paths["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
