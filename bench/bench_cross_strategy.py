@@ -13,15 +13,17 @@ strategies, ``*`` = native) and a summary; writes them to ``--out``.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from collections import defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_expert_success import ROOT, run_cells, select_tasks
+from bench_expert_success import ROOT, csv, run_cells, select_tasks
+from miga_envs.cli import Names, parse
 
 
 def default_instances(types: tuple[str, ...], task: str, platform: str) -> list[str]:
@@ -45,21 +47,35 @@ def default_instances(types: tuple[str, ...], task: str, platform: str) -> list[
     return out
 
 
+@dataclass
+class CrossStrategyConfig:
+    """The flags of bench_cross_strategy.py."""
+
+    # task names and / or categories, e.g. FlatCase,stacked; None: every benchmark task
+    tasks: Names | None = None
+    # gripper instances, e.g. franka_hand,cobot_pump; None: the first instance of each supported type
+    grippers: Names | None = None
+    # the arm every entry runs on
+    platform: str = "franka_panda"
+    # seeded episodes per (gripper, strategy) entry
+    episodes: int = 10
+    # parallel worker processes
+    workers: int = 1
+    # markdown output ('' for none)
+    out: str = str(ROOT / "docs" / "cross_strategy.md")
+
+    def __post_init__(self) -> None:
+        for name in ("episodes", "workers"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name}={getattr(self, name)}: give a positive number")
+
+
+def parse_args(argv: Sequence[str] | None = None) -> CrossStrategyConfig:
+    return parse(CrossStrategyConfig, argv, prog="bench/bench_cross_strategy.py", description=__doc__)
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument(
-        "--tasks", help="comma-separated task names and/or categories (default: all benchmark tasks)"
-    )
-    ap.add_argument(
-        "--grippers", help="comma-separated instances (default: first instance of each supported type)"
-    )
-    ap.add_argument("--platform", default="franka_panda")
-    ap.add_argument("--episodes", type=int, default=10)
-    ap.add_argument("--workers", type=int, default=1)
-    ap.add_argument(
-        "--out", default=str(ROOT / "docs" / "cross_strategy.md"), help="markdown output ('' for none)"
-    )
-    a = ap.parse_args(argv)
+    a = parse_args(argv)
 
     import miga_envs
     from miga_envs.experts import list_strategies, load_all_strategies
@@ -68,17 +84,13 @@ def main(argv: list[str] | None = None) -> int:
     load_all_strategies()
     tax = default_taxonomy()
     jobs, native = [], {}
-    tasks = select_tasks(a.tasks)
+    tasks = select_tasks(csv(a.tasks))
     for t in tasks:
         strategies = list_strategies(t["name"])
         if not strategies:
             continue
         supported = t["supported_gripper_types"]
-        insts = (
-            [g.strip() for g in a.grippers.split(",")]
-            if a.grippers
-            else default_instances(supported, t["name"], a.platform)
-        )
+        insts = list(a.grippers) if a.grippers else default_instances(supported, t["name"], a.platform)
         for g in insts:
             if miga_envs.get_task_class(t["name"]).cell_support(g, a.platform) is not None:
                 continue  # an unsupported type, or a cell the task refuses

@@ -12,16 +12,18 @@ Lift at 20 Hz on this kind of machine (about 10 steps/s with two 128x128 RGB-D c
 
 from __future__ import annotations
 
-import argparse
 import os
 import statistics
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco
 import numpy as np
 
+from miga_envs.cli import parse
 from miga_envs.env import MigaEnv
 
 ROBOSUITE_LIFT = {"rgbd": 10.0, "state": 120.0}
@@ -115,12 +117,29 @@ def bench(runs: int, steps: int, size: int) -> list[dict]:
     return rows
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--runs", type=int, default=5, help="runs per row (the median is reported)")
-    ap.add_argument("--steps", type=int, default=60, help="control steps per run (x8 for state rows)")
-    ap.add_argument("--size", type=int, default=128)
-    args = ap.parse_args()
+@dataclass
+class EnvStepsConfig:
+    """The flags of bench_env_steps.py."""
+
+    # runs per row (the median is reported)
+    runs: int = 5
+    # control steps per run (x8 for the state rows)
+    steps: int = 60
+    # pixels of each camera image (square)
+    size: int = 128
+
+    def __post_init__(self) -> None:
+        for name in ("runs", "steps", "size"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name}={getattr(self, name)}: give a positive number")
+
+
+def parse_args(argv: Sequence[str] | None = None) -> EnvStepsConfig:
+    return parse(EnvStepsConfig, argv, prog="bench/bench_env_steps.py", description=__doc__)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    args = parse_args(argv)
     rows = bench(args.runs, args.steps, args.size)
     print(f"miga/Minimal-v0, franka_panda + franka_hand, 20 Hz control; median of {args.runs} runs")
     print(f"1-min load average at the end: {os.getloadavg()[0]:.2f} (on a shared machine numbers are noisy)")

@@ -10,12 +10,15 @@ not one per cell.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import threading
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import psutil
+
+from miga_envs.cli import parse
 
 
 def _sample() -> tuple[int, float]:
@@ -28,14 +31,33 @@ def _sample() -> tuple[int, float]:
     return len(procs), rss / 2**20
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--preset", default="paper_sim")
-    ap.add_argument("--n_envs", type=int, default=2)
-    ap.add_argument("--cells", type=int, default=3)
-    ap.add_argument("--steps", type=int, default=5)
-    ap.add_argument("--image_size", type=int, default=64)
-    args = ap.parse_args()
+@dataclass
+class EvalEnvsConfig:
+    """The flags of bench_eval_envs.py."""
+
+    # the benchmark preset whose env set to create (lerobot_gvla.benchmark.protocol), e.g. paper_sim
+    preset: str = "paper_sim"
+    # envs per cell (lerobot-eval's --eval.batch_size), each a worker process
+    n_envs: int = 2
+    # cells to evaluate one after the other after creating the set
+    cells: int = 3
+    # random steps per evaluated cell
+    steps: int = 5
+    # camera image size in pixels
+    image_size: int = 64
+
+    def __post_init__(self) -> None:
+        for name in ("n_envs", "cells", "steps", "image_size"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name}={getattr(self, name)}: give a positive number")
+
+
+def parse_args(argv: Sequence[str] | None = None) -> EvalEnvsConfig:
+    return parse(EvalEnvsConfig, argv, prog="bench/bench_eval_envs.py", description=__doc__)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    args = parse_args(argv)
 
     from lerobot_gvla.benchmark.protocol import get_preset
     from lerobot_gvla.env_config import MigaEnvConfig

@@ -27,16 +27,19 @@ written to ``--out`` (default ``docs/expert_success.md``); ``--json`` also write
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
 import time
 from collections import defaultdict
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+from miga_envs.cli import Names, parse
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL = 0.9
@@ -252,32 +255,52 @@ def markdown_table(results: list[dict], command: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def csv(names: Sequence[str] | None) -> str | None:
+    """A list flag's names as the comma-separated text the selection functions take (None: all)."""
+    return ",".join(names) if names else None
+
+
+@dataclass
+class ExpertSuccessConfig:
+    """The flags of bench_expert_success.py."""
+
+    # task names and / or categories, e.g. flat,StackTop; None: every benchmark task
+    tasks: Names | None = None
+    # gripper instances, e.g. franka_hand,ur10_suction_cup; None: every instance with a model
+    grippers: Names | None = None
+    # platforms, e.g. franka_panda,so101; None: every arm with a model
+    platforms: Names | None = None
+    # seeded episodes per cell (seeds 0..n-1)
+    episodes: int = 20
+    # expert noise level
+    noise: float = 0.0
+    # parallel worker processes
+    workers: int = 1
+    # markdown output file ('' for none)
+    out: str = str(ROOT / "docs" / "expert_success.md")
+    # also write the raw results here as JSON ('' for none)
+    json: str = ""
+    # object variant of every task: 'train' (training objects) or 'novel' (zero-shot objects)
+    variant: str = "train"
+
+    def __post_init__(self) -> None:
+        for name in ("episodes", "workers"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name}={getattr(self, name)}: give a positive number")
+        if self.noise < 0:
+            raise ValueError(f"--noise={self.noise}: give a noise level >= 0")
+
+
+def parse_args(argv: Sequence[str] | None = None) -> ExpertSuccessConfig:
+    return parse(ExpertSuccessConfig, argv, prog="bench/bench_expert_success.py", description=__doc__)
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument(
-        "--tasks", help="comma-separated task names and/or categories (default: all benchmark tasks)"
-    )
-    ap.add_argument(
-        "--grippers", help="comma-separated gripper instances (default: every instance with a model)"
-    )
-    ap.add_argument("--platforms", help="comma-separated platforms (default: every arm with a model)")
-    ap.add_argument("--episodes", type=int, default=20)
-    ap.add_argument("--noise", type=float, default=0.0, help="expert noise level")
-    ap.add_argument("--workers", type=int, default=1, help="parallel worker processes")
-    ap.add_argument(
-        "--out", default=str(ROOT / "docs" / "expert_success.md"), help="markdown output file ('' for none)"
-    )
-    ap.add_argument("--json", default="", help="also write the raw results here")
-    ap.add_argument(
-        "--variant",
-        default="train",
-        help="object variant of every task: 'train' (training objects) or 'novel' (zero-shot objects)",
-    )
-    a = ap.parse_args(argv)
+    a = parse_args(argv)
     skipped: list[str] = []
-    tasks = select_tasks(a.tasks)
+    tasks = select_tasks(csv(a.tasks))
     check_variant(tasks, a.variant)
-    cells = select_cells(tasks, a.grippers, a.platforms, skipped)
+    cells = select_cells(tasks, csv(a.grippers), csv(a.platforms), skipped)
     if skipped:
         print(f"skipped {len(skipped)} unsupported cell(s), e.g. {skipped[0]}", file=sys.stderr)
     if not cells:

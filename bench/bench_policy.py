@@ -8,6 +8,8 @@
   backbone ratio (one call of each per round, the order cycling through all permutations), in
   wall-clock time and in the process's CPU time (robust on a shared machine; use ``--threads 1``
   there, since idle OpenMP threads spin and count as CPU time).
+* the overheads at ``full`` size, from the FLOPs of each part: printed as an estimate (no GPU run);
+  ``bench/gpu_check.py`` measures them on a GPU.
 * ``--components``: where GVLA's extra time goes, each part timed on its own (forward + backward,
   paired medians) at the shapes of the tiny training step: the prompt tokens in the prefix (the
   backbone with extra prefix tokens and nothing else), the gripper-id read, the prompt lookup, the
@@ -31,6 +33,7 @@ step of each policy.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import ctypes
 import datetime
 import itertools
@@ -40,6 +43,7 @@ import resource
 import statistics
 import sys
 import time
+from collections.abc import Callable
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
@@ -66,17 +70,19 @@ def full_size_parameters(backbone: str) -> dict:
     inputs, outputs = features(224)
     cfg = GVLAConfig(backbone=backbone, input_features=inputs, output_features=outputs, device="cpu")
     with torch.device("meta"):
-        policy = GVLAPolicy(cfg)
+        policy = GVLAPolicy(cfg, load_pretrained_weights=False)  # shapes only: no weights to load
     base = sum(p.numel() for p in policy.model.parameters())
     added = policy.num_added_parameters()
     return {"backbone_params": base, "added_params": added, "added_pct": 100.0 * added / base}
 
 
-def make_batch(bsize: int, chunk: int, lang: int, seed: int = 0) -> dict:
+def make_batch(bsize: int, chunk: int, lang: int, seed: int = 0, img: int = IMG) -> dict:
+    """A random batch of ``features(img)``: two cameras, state, an action chunk, language tokens and
+    gripper ids (on the CPU; move it to the policy's device)."""
     g = torch.Generator().manual_seed(seed)
     batch = {
-        "observation.images.front": torch.rand(bsize, 3, IMG, IMG, generator=g),
-        "observation.images.wrist": torch.rand(bsize, 3, IMG, IMG, generator=g),
+        "observation.images.front": torch.rand(bsize, 3, img, img, generator=g),
+        "observation.images.wrist": torch.rand(bsize, 3, img, img, generator=g),
         OBS_STATE: torch.randn(bsize, 8, generator=g),
         ACTION: torch.randn(bsize, chunk, 7, generator=g),
         OBS_LANGUAGE_TOKENS: torch.randint(4, 600, (bsize, lang), generator=g),
@@ -120,23 +126,49 @@ def _timed(fn, iters: int) -> tuple[float, float, int]:
     return wall, cpu, (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) // iters
 
 
-class Runner:
-    """A policy's training step (with its own AdamW, kept across steps) and its action chunk."""
+def make_optimizer(params) -> torch.optim.Optimizer:
+    """The benchmarks' optimizer: AdamW (torch's default implementation for the device)."""
+    return torch.optim.AdamW(params, lr=1e-5)
 
-    def __init__(self, policy: GVLAPolicy, train_batch: dict, infer_batch: dict):
+
+class Runner:
+    """A policy's training step (with its own AdamW, kept across steps) and its action chunk.
+
+    ``optimizer``: an AdamW to use instead of a new one (policies that share their backbone's weights
+    share it too: a parameter without a gradient is skipped by the step). ``autocast``: a context
+    for the forward passes (mixed precision). ``sync``: called at the end of each call, so that a
+    clock read after it covers the device's work (``torch.cuda.synchronize``).
+    """
+
+    def __init__(
+        self,
+        policy: GVLAPolicy,
+        train_batch: dict,
+        infer_batch: dict,
+        optimizer: torch.optim.Optimizer | None = None,
+        autocast: Callable[[], contextlib.AbstractContextManager] = contextlib.nullcontext,
+        sync: Callable[[], None] | None = None,
+    ):
         self.policy, self.train_batch, self.infer_batch = policy, train_batch, infer_batch
-        self.opt = torch.optim.AdamW(policy.get_optim_params(), lr=1e-5)
+        self.opt = optimizer if optimizer is not None else make_optimizer(policy.get_optim_params())
+        self.autocast, self.sync = autocast, sync
 
     def train_step(self) -> None:
         self.policy.train()
-        loss, _ = self.policy.forward(self.train_batch)
+        with self.autocast():
+            loss, _ = self.policy.forward(self.train_batch)
         self.opt.zero_grad(set_to_none=True)
-        loss.backward()
+        loss.backward()  # outside autocast, as torch recommends (and lerobot-train does)
         self.opt.step()
+        if self.sync is not None:
+            self.sync()
 
     def chunk(self) -> None:
         self.policy.eval()
-        self.policy.predict_action_chunk(self.infer_batch)
+        with self.autocast():
+            self.policy.predict_action_chunk(self.infer_batch)
+        if self.sync is not None:
+            self.sync()
 
 
 def tune_malloc() -> bool:
@@ -149,12 +181,19 @@ def tune_malloc() -> bool:
     return bool(libc.mallopt(m_trim_threshold, 1 << 30)) and bool(libc.mallopt(m_mmap_threshold, 32 << 20))
 
 
-def paired(runners: dict, kind: str, rounds: int, iters: int) -> dict[str, list[tuple[float, float, int]]]:
+def paired(
+    runners: dict, kind: str, rounds: int, iters: int, deadline: float | None = None
+) -> dict[str, list[tuple[float, float, int]]]:
     """One call of each runner per round, the order cycling through every permutation (load changes
-    and any effect of a call's position in the round hit all runners alike)."""
+    and any effect of a call's position in the round hit all runners alike).
+
+    ``deadline`` (a ``time.perf_counter()`` value): no new round starts after it, so fewer than
+    ``rounds`` rounds may come back (at least one); every runner has the same number of calls."""
     times: dict[str, list] = {name: [] for name in runners}
     orders = list(itertools.permutations(runners))
     for r in range(rounds):
+        if r and deadline is not None and time.perf_counter() >= deadline:
+            break
         for name in orders[r % len(orders)]:
             fn = runners[name].train_step if kind == "train" else runners[name].chunk
             times[name].append(_timed(fn, iters))
@@ -279,7 +318,7 @@ def optimizer_extra_cost(gvla: GVLAPolicy, rounds: int) -> float:
     params = gvla.gripper_parameters()
     for p in params:
         p.grad = torch.randn_like(p)
-    opt = torch.optim.AdamW(params, lr=1e-5)
+    opt = make_optimizer(params)
     return _median_cost(opt.step, rounds)
 
 
@@ -416,7 +455,7 @@ def full_size_estimate(backbone: str) -> dict:
     inputs, outputs = features(224)
     cfg = GVLAConfig(backbone=backbone, input_features=inputs, output_features=outputs, device="cpu")
     with torch.device("meta"):
-        policy = GVLAPolicy(cfg)
+        policy = GVLAPolicy(cfg, load_pretrained_weights=False)  # shapes only: no weights to load
     train = flop_shares(policy, cfg.chunk_size)
     prefix, prompts = train["prefix_tokens"], train["prompt_tokens"]
     # action chunk: prefix pass once (no suffix), then the suffix with the cached prefix per step
@@ -435,6 +474,16 @@ def full_size_estimate(backbone: str) -> dict:
         "chunk_prompt_tokens_pct": 100.0 * (more - base) / base,
         "chunk_pct": 100.0 * (more - base + adapters) / base,
     }
+
+
+def full_size_estimate_line(est: dict) -> str:
+    """The full-size overheads of ``full_size_estimate`` as one line that says they are estimated."""
+    return (
+        f"full size action chunk, GVLA over its backbone: ~{est['chunk_pct']:+.2f} % "
+        f"(training step ~{est['train_pct']:+.2f} %): estimate (no GPU run), from the FLOPs of each part "
+        f"({est['prompt_tokens']} prompt tokens on a {est['prefix_tokens']}-token prefix, adapters in each "
+        "denoising step); measure it with bench/gpu_check.py"
+    )
 
 
 # --------------------------------------------------------------------------------------------------
@@ -512,6 +561,11 @@ def main() -> int:
         )
         if abs(t[f"{args.clock}_backbone_copy_pct"]) > args.max_noise_pct:
             noisy.append(f"{kind}: {t[f'{args.clock}_backbone_copy_pct']:+.2f} %")
+    # This benchmark runs on the CPU at tiny size only: the full-size figure is the FLOP model's
+    # (bench/gpu_check.py measures it on a GPU).
+    est = full_size_estimate(args.backbone)
+    result["full_size_estimate"] = est
+    print(full_size_estimate_line(est))
 
     if args.components:
         per_token = prompt_token_cost(args, max(args.repeats // 2, 10))
@@ -544,7 +598,6 @@ def main() -> int:
             f"{tiny_flops['gripper_parts_pct']:.3f} % for the gripper parts at tiny size: at this size the parts "
             "cost their operator count, not their arithmetic)"
         )
-        est = full_size_estimate(args.backbone)
         print(
             f"# expected at full size ({est['prompt_tokens']} prompt tokens on a {est['prefix_tokens']}-token "
             f"prefix, from the FLOPs of each part): prompt tokens {est['prompt_tokens_pct']:.2f} %, gripper parts "

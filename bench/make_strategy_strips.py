@@ -16,22 +16,24 @@ first gripper instance with a model, running the type's default strategy on ``--
 titled with the gripper, its type, the strategy and the outcome::
 
     MUJOCO_GL=egl .venv/bin/python bench/make_strategy_strips.py --tasks flat,stacked,constrained,semantic
-    MUJOCO_GL=egl .venv/bin/python bench/make_strategy_strips.py --tasks WallSlot --out-dir /tmp/strips
+    MUJOCO_GL=egl .venv/bin/python bench/make_strategy_strips.py --tasks WallSlot --out_dir /tmp/strips
 """
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco
 import numpy as np
-from PIL import Image, ImageDraw
+from PIL import Image, ImageDraw, ImageFont
 
+from miga_envs.cli import Names, parse
 from miga_envs.env import MigaEnv
 from miga_envs.rollout import run_expert_episode
 
@@ -113,24 +115,32 @@ def episode_frames(
     return segments, ep.strategy, ep.success
 
 
+def _font(size: int) -> ImageFont.FreeTypeFont | ImageFont.ImageFont:
+    """A scalable font of ``size`` pixels (Pillow's bundled one), legible at the strips' sizes."""
+    return ImageFont.load_default(size)
+
+
 def strip(category: str, seed: int) -> Path:
     task, obj, rows, azimuth = STRIPS[category]
     results = [(p, g, *episode_frames(task, obj, p, g, seed, azimuth)) for p, g in rows]
     cols = max(len(r[2]) for r in results)
-    head = 26
+    # type sized for 320 px tiles: the strips are read scaled down to a page's width
+    head, band = 34, 24
+    title_font, label_font = _font(20), _font(16)
     img = Image.new("RGB", (cols * W, len(results) * (H + head)), (255, 255, 255))
     draw = ImageDraw.Draw(img)
     for r, (platform, gripper, segments, strategy, success) in enumerate(results):
         y0 = r * (H + head)
         title = (
             f"{task} | {gripper} on {platform} | strategy: {strategy} | {'success' if success else 'FAILED'}"
+            " | tiles: last frame of each sub-step (control step: sub-step)"
         )
-        draw.text((6, y0 + 6), title, fill=(0, 0, 0))
+        draw.text((6, y0 + 6), title, fill=(0, 0, 0) if success else (200, 0, 0), font=title_font)
         for c, (label, k, frame) in enumerate(segments):
             tile = Image.fromarray(frame)
             d = ImageDraw.Draw(tile)
-            d.rectangle((0, 0, W, 16), fill=(0, 0, 0))
-            d.text((4, 2), f"{k}: {label}", fill=(255, 255, 0))
+            d.rectangle((0, 0, W, band - 1), fill=(0, 0, 0))
+            d.text((4, 3), _fit(d, f"{k}: {label}", W - 8, label_font), fill=(255, 255, 0), font=label_font)
             img.paste(tile, (c * W, y0 + head))
     out = ROOT / "docs" / f"strategies_{category}.png"
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -176,11 +186,11 @@ def target_object(task: str) -> str:
     return next(iter(cls().objects))
 
 
-def _fit(draw: ImageDraw.ImageDraw, text: str, width: int) -> str:
-    """``text`` cut (with "..") to fit ``width`` pixels in the default font."""
-    if draw.textlength(text) <= width:
+def _fit(draw: ImageDraw.ImageDraw, text: str, width: int, font=None) -> str:
+    """``text`` cut (with "..") to fit ``width`` pixels in ``font`` (default: Pillow's default)."""
+    if draw.textlength(text, font=font) <= width:
         return text
-    while text and draw.textlength(text + "..") > width:
+    while text and draw.textlength(text + "..", font=font) > width:
         text = text[:-1]
     return text + ".."
 
@@ -205,20 +215,29 @@ def task_strip(task: str, platform: str, seed: int, out_dir: Path, azimuth: floa
     if not rows:
         raise SystemExit(f"{task}: no gripper model of a supported type fits {platform}")
     cols = max(len(r[2]) for r in rows)
-    head, bar, top = 14, 12, 16
+    head, bar, top = 16, 14, 18
+    title_font, label_font = _font(12), _font(11)
     img = Image.new("RGB", (cols * TILE_W, top + len(rows) * (head + TILE_H)), (255, 255, 255))
     draw = ImageDraw.Draw(img)
-    draw.text((4, 2), f"{task} on {platform}, seed {seed}: last frame of each sub-step", fill=(0, 0, 0))
+    header = f"{task} on {platform}, seed {seed}: last frame of each sub-step (tiles: control step: sub-step)"
+    draw.text((4, 2), _fit(draw, header, img.width - 8, title_font), fill=(0, 0, 0), font=title_font)
     for r, (gtype, gripper, segments, strategy, success) in enumerate(rows):
         y0 = top + r * (head + TILE_H)
         outcome = "success" if success else "FAILED"
         title = f"{gripper} ({gtype}) | strategy: {strategy} | {outcome} in {segments[-1][1]} steps"
-        draw.text((4, y0 + 1), _fit(draw, title, img.width - 8), fill=(0, 0, 0) if success else (200, 0, 0))
+        draw.text(
+            (4, y0 + 1),
+            _fit(draw, title, img.width - 8, title_font),
+            fill=(0, 0, 0) if success else (200, 0, 0),
+            font=title_font,
+        )
         for c, (label, k, frame) in enumerate(segments):
             tile = Image.fromarray(frame)
             d = ImageDraw.Draw(tile)
             d.rectangle((0, 0, TILE_W, bar - 1), fill=(0, 0, 0))
-            d.text((2, 0), _fit(d, f"{k}: {label}", TILE_W - 4), fill=(255, 255, 0))
+            d.text(
+                (2, 1), _fit(d, f"{k}: {label}", TILE_W - 4, label_font), fill=(255, 255, 0), font=label_font
+            )
             img.paste(tile, (c * TILE_W, y0 + head))
     out_dir.mkdir(parents=True, exist_ok=True)
     out = out_dir / f"{task}.png"
@@ -227,23 +246,39 @@ def task_strip(task: str, platform: str, seed: int, out_dir: Path, azimuth: floa
     return out
 
 
-def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--only", choices=sorted(STRIPS), help="one category only (the default strips)")
-    ap.add_argument(
-        "--tasks", help="task names and / or categories: one strip per task in --out-dir (docs/strips)"
-    )
-    ap.add_argument("--platform", default="franka_panda", help="arm of the --tasks strips")
-    ap.add_argument("--out-dir", default=str(ROOT / "docs" / "strips"), help="folder of the --tasks strips")
-    ap.add_argument("--seed", type=int, default=None, help="episode seed (default: 1; 0 with --tasks)")
-    a = ap.parse_args(argv)
-    if a.tasks:
-        if a.only:
-            raise SystemExit("--only picks a default strip; it does not combine with --tasks")
-        sys.path.insert(0, str(Path(__file__).resolve().parent))
-        from bench_expert_success import select_tasks
+@dataclass
+class StripsConfig:
+    """The flags of make_strategy_strips.py."""
 
-        for t in select_tasks(a.tasks):
+    # one category only of the default strips: flat or stacked; None: both
+    only: str | None = None
+    # task names and / or categories, e.g. flat,WallSlot: one strip per task in --out_dir
+    tasks: Names | None = None
+    # arm of the --tasks strips
+    platform: str = "franka_panda"
+    # folder of the --tasks strips (also: --out-dir)
+    out_dir: str = str(ROOT / "docs" / "strips")
+    # episode seed; None: 1 for the default strips, 0 with --tasks
+    seed: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.only is not None and self.only not in STRIPS:
+            raise ValueError(f"--only={self.only!r}: valid: {', '.join(sorted(STRIPS))}")
+        if self.only and self.tasks:
+            raise ValueError("--only picks a default strip; it does not combine with --tasks")
+
+
+def parse_args(argv: Sequence[str] | None = None) -> StripsConfig:
+    return parse(StripsConfig, argv, prog="bench/make_strategy_strips.py", description=__doc__)
+
+
+def main(argv: list[str] | None = None) -> None:
+    a = parse_args(argv)
+    if a.tasks:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from bench_expert_success import csv, select_tasks
+
+        for t in select_tasks(csv(a.tasks)):
             task_strip(t["name"], a.platform, 0 if a.seed is None else a.seed, Path(a.out_dir))
         return
     for cat in [a.only] if a.only else sorted(STRIPS):

@@ -25,7 +25,6 @@ and which nothing here tunes on.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import hashlib
 import json
@@ -36,8 +35,14 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import draccus
+from draccus.utils import DecodingError
+
+from miga_envs.cli import ConfigError, parse_config
 
 EXPERIMENTS_DIR = Path(__file__).resolve().parent
 CONFIG_DIR = EXPERIMENTS_DIR / "configs"
@@ -96,71 +101,76 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def arg_parser(experiment: str, doc: str) -> argparse.ArgumentParser:
-    """The flags every driver takes."""
-    p = argparse.ArgumentParser(prog=f"python -m experiments.{experiment}", description=doc)
-    p.add_argument("--scale", default="mini", help=f"one of {', '.join(SCALES)} (default: mini)")
-    p.add_argument("--seeds", default=None, help="training seeds, e.g. 0,1,2 (default: the scale's)")
-    p.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        help="tables go here (default: outputs/experiments/<scale>/<experiment>)",
-    )
-    p.add_argument(
-        "--store",
-        type=Path,
-        default=None,
-        help="step outputs (datasets, checkpoints, evaluations), shared by the experiments "
-        "(default: outputs/experiments/<scale>/store)",
-    )
-    p.add_argument(
-        "--dataset",
-        type=Path,
-        default=None,
-        help="an existing MiGA training dataset folder (skips its generation)",
-    )
-    p.add_argument(
-        "--dataset_repo_id", default=DEFAULT_REPO_ID, help="repo id of --dataset / --heldout_dataset"
-    )
-    p.add_argument(
-        "--heldout_dataset", type=Path, default=None, help="an existing held-out split for PE / CAPD / probes"
-    )
-    p.add_argument("--device", default=None, help="cpu / cuda (default: the scale's)")
-    p.add_argument(
-        "--pretrained_pi05", default=None, help="hub id or folder of a pi0.5 checkpoint (full scale)"
-    )
-    p.add_argument("--pretrained_pi0", default=None, help="hub id or folder of a pi0 checkpoint (full scale)")
-    p.add_argument(
-        "--eval_seed",
-        type=int,
-        default=1000,
-        help="miga-benchmark's start seed (protocol seeds follow from it)",
-    )
-    p.add_argument(
-        "--steps",
-        type=int,
-        default=None,
-        help="training steps of every run trained from scratch (default: the scale's); its checkpoints "
-        "stay checkpoints_per_run apart. A budget study, e.g. table2 --steps=3000 --learning_curve",
-    )
-    p.add_argument(
-        "--busy",
-        default="later",
-        help="a step another process (a second driver on the same --store) is running: 'later' runs "
-        "the other steps first and waits for it in a second pass; 'wait' waits for it there and then "
-        "(default: later)",
-    )
-    p.add_argument("--dry_run", action="store_true", help="print the steps that would run, run nothing")
-    return p
+class Seeds(list[int]):
+    """Training seeds, given as ``0,1,2``, a range ``0-2`` or draccus's ``[0,1,2]``."""
 
 
-def setup(experiment: str, args: argparse.Namespace) -> tuple[dict[str, Any], Runner, list[int]]:
+def _decode_seeds(raw: Any, path: Sequence[str]) -> Seeds:
+    items = raw if isinstance(raw, list) else [raw]
+    text = ",".join(str(item) for item in items)
+    try:
+        return Seeds(parse_seeds(text))
+    except ExperimentError as err:
+        raise DecodingError(path, str(err)) from None
+
+
+draccus.decode.register(Seeds, _decode_seeds)
+draccus.encode.register(Seeds, lambda value: list(value))
+
+
+@dataclass
+class DriverConfig:
+    """The flags every experiment driver takes."""
+
+    # one of smoke, mini, full
+    scale: str = "mini"
+    # training seeds, e.g. 0,1,2 or 0-2; None: the scale's
+    seeds: Seeds | None = None
+    # tables go here; None: outputs/experiments/<scale>/<experiment>
+    out: Path | None = None
+    # step outputs (datasets, checkpoints, evaluations), shared by the experiments; None:
+    # outputs/experiments/<scale>/store
+    store: Path | None = None
+    # an existing MiGA training dataset folder (skips its generation)
+    dataset: Path | None = None
+    # repo id of --dataset / --heldout_dataset
+    dataset_repo_id: str = DEFAULT_REPO_ID
+    # an existing held-out split for PE / CAPD / probes
+    heldout_dataset: Path | None = None
+    # cpu / cuda; None: the scale's
+    device: str | None = None
+    # hub id or folder of a pi0.5 checkpoint (full scale)
+    pretrained_pi05: str | None = None
+    # hub id or folder of a pi0 checkpoint (full scale)
+    pretrained_pi0: str | None = None
+    # miga-benchmark's start seed (protocol seeds follow from it)
+    eval_seed: int = 1000
+    # training steps of every run trained from scratch (None: the scale's); its checkpoints stay
+    # checkpoints_per_run apart. A budget study, e.g. table2 --steps=3000 --learning_curve
+    steps: int | None = None
+    # a step another process (a second driver on the same --store) is running: 'later' runs the other
+    # steps first and waits for it in a second pass; 'wait' waits for it there and then
+    busy: str = "later"
+    # print the steps that would run, run nothing (a bare --dry_run means true)
+    dry_run: bool = False
+
+
+def parse_args[C: DriverConfig](
+    experiment: str, doc: str, argv: Sequence[str] | None, config_class: type[C] = DriverConfig
+) -> C:
+    """A driver's command line as its config; a value it cannot take raises :class:`ExperimentError`."""
+    try:
+        return parse_config(config_class, argv, prog=f"python -m experiments.{experiment}", description=doc)
+    except ConfigError as err:
+        raise ExperimentError(str(err)) from None
+
+
+def setup(experiment: str, args: DriverConfig) -> tuple[dict[str, Any], Runner, list[int]]:
     """The config, the runner and the training seeds of a parsed command line (input checked first)."""
     cfg = load_config(experiment, args.scale)
     if args.busy not in BUSY_MODES:
         raise ExperimentError(f"--busy={args.busy!r}: valid: {', '.join(BUSY_MODES)}")
-    seeds = parse_seeds(args.seeds) if args.seeds is not None else list(cfg["seeds"])
+    seeds = list(args.seeds) if args.seeds is not None else list(cfg["seeds"])
     if args.device:
         cfg["device"] = args.device
     if args.steps is not None:
@@ -748,41 +758,122 @@ def write_table(out: Path, name: str, table: Mapping[str, Any]) -> dict[str, Pat
     lines += ["", f"![{name}]({name}.png)", ""]
     paths["md"].write_text("\n".join(lines))
 
+    fig = table_figure(table)  # selects the Agg backend before pyplot is imported here
+    import matplotlib.pyplot as plt
+
+    fig.savefig(paths["png"], dpi=110)
+    plt.close(fig)
+    return paths
+
+
+#: height of the stub that makes a 0 % success-rate bar visible (its label says "0/n")
+ZERO_BAR_STUB = 2.5
+
+
+def _is_rate(cell: Any) -> bool:
+    return isinstance(cell, Mapping) and "rate" in cell
+
+
+def table_figure(table: Mapping[str, Any]):
+    """The bar chart of a :func:`write_table` table (a matplotlib figure, Agg backend).
+
+    One bar per row and column with its error bar (SR cells: the 95 % Wilson interval, labelled
+    ``k/n``, a 0 % rate drawn as a hatched stub; mean cells: ± std over seeds). A column where no
+    row has a value says "no data"; the legend sits below the panels, clear of every bar.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    columns, rows = list(table["columns"]), list(table["rows"])
     plot_cols = table.get("plot_columns") or [
         c for c in columns if any(_plot_value(r["cells"].get(c)) is not None for r in rows)
     ]
     # one panel per column when the columns have different units (``separate_axes``), else one
     groups = [[c] for c in plot_cols] if table.get("separate_axes") else [plot_cols]
     drawn = [r for r in rows if any(_plot_value(r["cells"].get(c)) is not None for c in plot_cols)]
-    per_panel = max(5.0, 0.6 * len(groups[0]) * max(len(drawn), 1) + 2) if len(groups) == 1 else 3.2
-    fig, axes = plt.subplots(1, len(groups), figsize=(per_panel * len(groups), 3.6), squeeze=False)
+    per_panel = max(5.0, 0.6 * len(groups[0]) * max(len(drawn), 1) + 2) if len(groups) == 1 else 3.4
+    legend_cols = min(4, max(len(drawn), 1))
+    legend_h = 0.22 * math.ceil(len(drawn) / legend_cols) if drawn else 0.0
+    fig, axes = plt.subplots(
+        1, len(groups), figsize=(per_panel * len(groups), 3.8 + legend_h), squeeze=False, layout="constrained"
+    )
     width = 0.8 / max(len(drawn), 1)
+    # many bars per group: their k/n labels turn upright so that neighbours do not overlap
+    label_rotation = 90 if len(drawn) > 4 else 0
     for ax, cols in zip(axes[0], groups, strict=True):
+        top = 0.0
         for i, row in enumerate(drawn):
-            xs, ys, errs = [], [], [[], []]
+            # more than ten rows: the 20-colour map, so that no two legend entries share a colour
+            color = f"C{i % 10}" if len(drawn) <= 10 else plt.get_cmap("tab20")(i % 20)
+            xs, ys, errs, labels, zero = [], [], [[], []], [], []
             for j, col in enumerate(cols):
-                v = _plot_value(row["cells"].get(col))
-                if v is not None:
-                    xs.append(j + (i - (len(drawn) - 1) / 2) * width)
-                    ys.append(v[0])
-                    errs[0].append(v[1][0])
-                    errs[1].append(v[1][1])
-            ax.bar(xs, ys, width=width, yerr=errs, capsize=2, label=row["label"], color=f"C{i % 10}")
+                cell = row["cells"].get(col)
+                v = _plot_value(cell)
+                if v is None:
+                    continue
+                x = j + (i - (len(drawn) - 1) / 2) * width
+                xs.append(x)
+                ys.append(v[0])
+                errs[0].append(v[1][0])
+                errs[1].append(v[1][1])
+                top = max(top, v[0] + v[1][1])
+                if _is_rate(cell):
+                    labels.append((x, v[0] + v[1][1], f"{cell['k']}/{cell['n']}"))
+                    zero.append(cell["k"] == 0)
+                else:
+                    zero.append(False)
+            heights = [ZERO_BAR_STUB if z else y for y, z in zip(ys, zero, strict=True)]
+            bars = ax.bar(xs, heights, width=width, label=row["label"], color=color)
+            for bar, z in zip(bars, zero, strict=True):
+                if z:
+                    bar.set(facecolor="white", edgecolor=color, hatch="////", linewidth=1.0)
+            # whiskers from the true value, not from a 0 % bar's stub
+            ax.errorbar(xs, ys, yerr=errs, fmt="none", ecolor="black", capsize=2, linewidth=1.0)
+            for x, y, text in labels:
+                ax.annotate(
+                    text,
+                    (x, y),
+                    xytext=(0, 3),
+                    textcoords="offset points",
+                    ha="center",
+                    va="bottom",
+                    fontsize=6,
+                    rotation=label_rotation,
+                )
+        for j, col in enumerate(cols):
+            if all(_plot_value(r["cells"].get(col)) is None for r in drawn):
+                ax.text(
+                    j,
+                    0.5,
+                    "no data",
+                    transform=ax.get_xaxis_transform(),
+                    ha="center",
+                    va="center",
+                    fontsize=8,
+                    color="0.4",
+                    style="italic",
+                )
         ax.set_xticks(range(len(cols)), cols, fontsize=8)
-        if table.get("ylabel") and len(groups) == 1:
-            ax.set_ylabel(table["ylabel"])
+        ax.set_xlim(-0.5, len(cols) - 0.5)
+        rates = any(_is_rate(r["cells"].get(c)) for r in drawn for c in cols)
+        if rates:  # room above a 100 % interval for its k/n label
+            ax.set_ylim(0, max(100.0, top) * (1.22 if label_rotation else 1.12))
+        if len(groups) == 1:
+            if table.get("ylabel"):
+                ax.set_ylabel(table["ylabel"])
+        elif rates:  # one panel per column: each axis says what it measures
+            ax.set_ylabel(table.get("ylabel") or "success rate (%)", fontsize=8)
+        else:
+            means = any(isinstance(r["cells"].get(c), Mapping) for r in drawn for c in cols)
+            ax.set_ylabel(f"{cols[0]} (mean ± std over seeds)" if means else cols[0], fontsize=8)
     fig.suptitle(table["title"], fontsize=9)
     if drawn:
-        axes[0][0].legend(fontsize=7, ncols=2)
-    fig.tight_layout()
-    fig.savefig(paths["png"], dpi=110)
-    plt.close(fig)
-    return paths
+        fig.legend(
+            *axes[0][0].get_legend_handles_labels(), fontsize=7, ncols=legend_cols, loc="outside lower center"
+        )
+    return fig
 
 
 def finish(

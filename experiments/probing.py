@@ -62,7 +62,7 @@ def layer_table(
 
 
 def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
-    args = common.arg_parser(NAME, __doc__).parse_args(argv)
+    args = common.parse_args(NAME, __doc__, argv)
     cfg, runner, seeds = common.setup(NAME, args)
     depth = int(cfg["expert_depth"])
     bad = [c for c in cfg["moa_layer_candidates"] if not 0 <= c < depth]

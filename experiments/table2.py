@@ -17,9 +17,11 @@ from __future__ import annotations
 import json
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from experiments import common
+from miga_envs.cli import Names
 
 NAME = "table2"
 ARMS = (("gvla", "GVLA-{b}"), ("none", "{b}"))
@@ -80,19 +82,22 @@ def curve_rows(
     return [f"step {s}" for s in steps], rows
 
 
+@dataclass
+class Table2Config(common.DriverConfig):
+    """The flags of the Table 2 driver."""
+
+    # backbones to compare, e.g. pi05,pi0; None: the scale's
+    backbones: Names | None = None
+    # also evaluate every intermediate checkpoint and write table2_curve (a bare --learning_curve means true)
+    learning_curve: bool = False
+
+
 def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
-    parser = common.arg_parser(NAME, __doc__)
-    parser.add_argument("--backbones", default=None, help="pi05,pi0 (default: the scale's)")
-    parser.add_argument(
-        "--learning_curve",
-        action="store_true",
-        help="also evaluate every intermediate checkpoint and write table2_curve",
-    )
-    args = parser.parse_args(argv)
-    if args.backbones and (unknown := sorted(set(args.backbones.split(",")) - set(BACKBONE_NAMES))):
+    args = common.parse_args(NAME, __doc__, argv, Table2Config)
+    if args.backbones and (unknown := sorted(set(args.backbones) - set(BACKBONE_NAMES))):
         raise common.ExperimentError(f"--backbones {unknown}: valid: {', '.join(BACKBONE_NAMES)}")
     cfg, runner, seeds = common.setup(NAME, args)
-    backbones = args.backbones.split(",") if args.backbones else cfg["backbones"]
+    backbones = list(args.backbones) if args.backbones else cfg["backbones"]
     data = common.training_data(runner, cfg)
     results: dict[str, list] = {}
     curve: dict[str, dict[int, list]] = {}

@@ -65,7 +65,7 @@ def copy_heatmaps(
 
 
 def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
-    args = common.arg_parser(NAME, __doc__).parse_args(argv)
+    args = common.parse_args(NAME, __doc__, argv)
     cfg, runner, seeds = common.setup(NAME, args)
     data = common.training_data(runner, cfg)
     heldout = common.heldout_data(runner, cfg)

@@ -25,7 +25,7 @@ NAME = "table4"
 
 
 def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
-    args = common.arg_parser(NAME, __doc__).parse_args(argv)
+    args = common.parse_args(NAME, __doc__, argv)
     cfg, runner, seeds = common.setup(NAME, args)
     from miga_taxonomy import default_taxonomy
 

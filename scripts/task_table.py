@@ -11,10 +11,13 @@ differ, so the page cannot drift from the code. Rewrite the page's blocks after 
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections import defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
+
+from miga_envs.cli import parse
 
 BEGIN, END = "<!-- task-table:begin -->", "<!-- task-table:end -->"
 BLOCKS = ("task-table", "refused-cells", "variant-table")
@@ -115,14 +118,27 @@ def replace_block(page: str, table: str, block: str = "task-table") -> str:
     return f"{head}{begin}\n{table}\n{end}{tail}"
 
 
+@dataclass
+class TaskTableConfig:
+    """The flags of scripts/task_table.py."""
+
+    # a markdown page whose blocks to rewrite (e.g. docs/tasks.md); None: print the blocks
+    write: Path | None = None
+
+
+def parse_args(argv: Sequence[str] | None = None) -> TaskTableConfig:
+    return parse(TaskTableConfig, argv, prog="scripts/task_table.py", description=__doc__)
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--write", type=Path, help="a markdown page whose task-table block to rewrite")
-    args = ap.parse_args(argv)
+    args = parse_args(argv)
     tables = {block: RENDERERS[block]() for block in BLOCKS}
     if args.write is None:
         print("\n\n".join(tables.values()))
         return 0
+    if not args.write.is_file():
+        print(f"scripts/task_table.py: error: --write={args.write}: no such markdown page", file=sys.stderr)
+        return 2
     page = args.write.read_text()
     for block, table in tables.items():
         page = replace_block(page, table, block)

@@ -37,6 +37,8 @@ from lerobot.policies.pi_gemma import (
 )
 from torch import Tensor, nn
 
+from .speedups import fused_attention
+
 logger = logging.getLogger(__name__)
 
 # LeRobot's PaliGemma: vocabulary 257152 (+ image token), SigLIP so400m/14, projection to 2048.
@@ -88,6 +90,8 @@ class _Runtime:
 
     def __init__(self) -> None:
         self.ctx: GripperContext | None = None
+        # attention_implementation="sdpa": the joint layers run torch's fused attention (speedups.py)
+        self.fused_attention = False
 
 
 # --------------------------------------------------------------------------------------------------
@@ -165,24 +169,34 @@ class _PGWEMixin:
         use_cache=None,
         adarms_cond=None,
     ):
-        ctx = getattr(self, "_gvla_runtime", None) and self._gvla_runtime.ctx
+        runtime = getattr(self, "_gvla_runtime", None)
+        ctx = runtime and runtime.ctx
+        fused = bool(runtime and runtime.fused_attention)
         joint = inputs_embeds[0] is not None and inputs_embeds[1] is not None
-        if ctx is None or not joint or not ctx.layer_deltas:
+        if not joint or ((ctx is None or not ctx.layer_deltas) and not fused):
             # LeRobot's code path, unchanged (the suffix-only pass gets its MoA from layer hooks).
-            outputs, cache = super().forward(
-                attention_mask=attention_mask,
-                position_ids=position_ids,
-                past_key_values=past_key_values,
-                inputs_embeds=inputs_embeds,
-                use_cache=use_cache,
-                adarms_cond=adarms_cond,
-            )
+            with fused_attention(fused):
+                outputs, cache = super().forward(
+                    attention_mask=attention_mask,
+                    position_ids=position_ids,
+                    past_key_values=past_key_values,
+                    inputs_embeds=inputs_embeds,
+                    use_cache=use_cache,
+                    adarms_cond=adarms_cond,
+                )
             if ctx is not None and ctx.capture == "final_output" and inputs_embeds[0] is not None:
                 ctx.prefix_features = outputs[0]
             return outputs, cache
-        return self._joint_forward_with_deltas(ctx, attention_mask, position_ids, inputs_embeds, adarms_cond)
+        # The joint pass runs LeRobot's layer function in a loop of ours: for the MoA residual, and so
+        # that with fused attention a checkpointed layer's recomputation (in backward) runs it too.
+        return self._joint_forward(ctx, attention_mask, position_ids, inputs_embeds, adarms_cond, fused)
 
-    def _joint_forward_with_deltas(self, ctx, attention_mask, position_ids, inputs_embeds, adarms_cond):
+    @classmethod
+    def _fused_compute_layer(cls, *args, **kwargs):
+        with fused_attention():
+            return cls._compute_layer(*args, **kwargs)
+
+    def _joint_forward(self, ctx, attention_mask, position_ids, inputs_embeds, adarms_cond, fused):
         if adarms_cond is None:
             adarms_cond = [None, None]
         vlm_model = self.paligemma.model.language_model
@@ -192,13 +206,14 @@ class _PGWEMixin:
             or getattr(self, "gradient_checkpointing", False)
         )
         depth = len(expert_model.layers)
-        deltas = {(i % depth): fn for i, fn in ctx.layer_deltas.items()}
+        deltas = {(i % depth): fn for i, fn in ctx.layer_deltas.items()} if ctx is not None else {}
+        compute_layer = type(self)._fused_compute_layer if fused else type(self)._compute_layer
         embeds = list(inputs_embeds)
         for i, layers in enumerate(zip(vlm_model.layers, expert_model.layers, strict=True)):
             kwargs = {"layers": layers, "rotary_emb": vlm_model.rotary_emb}
             if checkpointing:
                 embeds = torch.utils.checkpoint.checkpoint(
-                    type(self)._compute_layer,
+                    compute_layer,
                     embeds,
                     attention_mask,
                     position_ids,
@@ -208,14 +223,12 @@ class _PGWEMixin:
                     **kwargs,
                 )
             else:
-                embeds = type(self)._compute_layer(
-                    embeds, attention_mask, position_ids, adarms_cond, **kwargs
-                )
+                embeds = compute_layer(embeds, attention_mask, position_ids, adarms_cond, **kwargs)
             if i in deltas:
                 embeds = [embeds[0], embeds[1] + deltas[i](embeds[1])]
         norms = (vlm_model.norm, expert_model.norm)
         outputs = [layernorm_forward(norms[j], embeds[j], adarms_cond[j])[0] for j in range(2)]
-        if ctx.capture == "final_output":
+        if ctx is not None and ctx.capture == "final_output":
             ctx.prefix_features = outputs[0]
         return outputs, None
 

@@ -15,15 +15,30 @@ their arguments), by :func:`install`:
 * **torchcodec's start-up noise is one line.** When FFmpeg's shared libraries are missing,
   LeRobot's ``lerobot.utils.import_utils`` logger prints torchcodec's ~90-line loading traceback
   before falling back to pyav; a filter on that logger keeps one line saying so.
+* **A mistyped local path is one line, not a Hub error.** LeRobot hands any ``--policy.path`` that
+  is not a folder to the Hub client, so ``--policy.path=outputs/nope`` ends in "Repo id must be in
+  the form ..." or a long network traceback. ``PreTrainedConfig.from_pretrained`` (which every
+  LeRobot command uses to resolve ``--policy.path``, from the command line or a config file) and
+  LeRobot's reading of ``--config_path`` are wrapped: a value that looks local
+  (:func:`looks_local`) and is not a checkpoint folder raises :class:`CheckpointPathError`,
+  printed as ``error: --policy.path=outputs/nope: no such checkpoint folder (valid: ...)``. A hub id
+  (``user/repo``) goes to the Hub code as before.
+* **The ``miga`` env's help starts with its own description.** draccus heads a config group with
+  the comment above the field that holds it (for lerobot-eval's ``env`` field, a comment LeRobot
+  wrote about the policy path); for the project's config classes the group is headed with the first
+  paragraph of the class docstring instead.
 
 :func:`check_hooks` raises if a LeRobot or draccus change left a hook without effect.
 """
 
 from __future__ import annotations
 
+import functools
+import inspect
 import logging
 import os
 import sys
+from pathlib import Path
 from types import TracebackType
 
 #: draccus' wording when a dataclass cannot be built from the parsed values
@@ -37,8 +52,150 @@ TORCHCODEC_ONE_LINE = (
 )
 #: set to 1 to see full tracebacks for the project's own errors too
 TRACEBACK_ENV = "GVLA_TRACEBACK"
+#: what a policy path may be, named by every refusal
+CHECKPOINT_VALID = (
+    "valid: a folder holding config.json and the weights (model.safetensors), e.g. "
+    "outputs/train/<run>/checkpoints/last/pretrained_model, or a hub id user/repo"
+)
+#: what ``--config_path`` may be
+CONFIG_PATH_VALID = (
+    "valid: a config file (.json / .yaml), a checkpoint's pretrained_model folder holding "
+    "train_config.json, or a hub id user/repo"
+)
+#: where LeRobot saves a run's weights, below the folder a user may name instead
+CHECKPOINT_SUBFOLDERS = ("pretrained_model", "checkpoints/last/pretrained_model")
 
 _installed = False
+
+
+class CheckpointPathError(FileNotFoundError):
+    """A local path given for a checkpoint or config that is not one (the message says what is valid).
+
+    Not a ``ValueError``: draccus would wrap that into "Couldn't instantiate class ..." when it is
+    raised while a config is built; this one reaches the one-line error hook unchanged.
+    """
+
+
+def looks_local(value: str) -> bool:
+    """Whether ``value`` names a local path rather than a hub id ``user/repo``.
+
+    Local: it starts with ``.``, ``/``, ``~`` or ``outputs``, has more than one ``/``, or its
+    parent folder exists here (a bare name: the current folder; ``user/repo`` where ``./user``
+    exists).
+    """
+    if value.startswith((".", "/", "~", "outputs")) or value.count("/") > 1:
+        return True
+    return Path(value).parent.is_dir()
+
+
+def _subfolder_hint(path: Path) -> str:
+    for sub in CHECKPOINT_SUBFOLDERS:
+        if (path / sub / "config.json").is_file():
+            return f"; did you mean {path / sub}?"
+    return ""
+
+
+def check_checkpoint_path(flag: str, value: str | os.PathLike[str]) -> None:
+    """Raise :class:`CheckpointPathError` if ``value`` (given as ``flag``) looks local but is no
+    checkpoint folder (none holding ``config.json``); a hub id is left to the Hub code."""
+    text = str(value)
+    path = Path(text)
+    if path.is_dir():
+        if not (path / "config.json").is_file():
+            raise CheckpointPathError(
+                f"{flag}={text}: not a checkpoint folder (no config.json in it){_subfolder_hint(path)} "
+                f"({CHECKPOINT_VALID})"
+            )
+        return
+    if not looks_local(text):
+        return
+    if path.exists():
+        reason = "a file, not a checkpoint folder"
+    elif text.startswith("~") and path.expanduser().is_dir():
+        reason = "no such checkpoint folder ('~' is not expanded here: write the full path)"
+    else:
+        reason = "no such checkpoint folder"
+    raise CheckpointPathError(f"{flag}={text}: {reason} ({CHECKPOINT_VALID})")
+
+
+def check_config_path(value: str | os.PathLike[str]) -> None:
+    """Raise :class:`CheckpointPathError` if ``--config_path`` looks local but names nothing usable."""
+    text = str(value)
+    path = Path(text)
+    if path.is_file():
+        return
+    if path.is_dir():
+        if not (path / "train_config.json").is_file():
+            raise CheckpointPathError(
+                f"--config_path={text}: no train_config.json in that folder{_subfolder_hint(path)} "
+                f"({CONFIG_PATH_VALID})"
+            )
+        return
+    if looks_local(text) or path.suffix.lower() in (".json", ".yaml", ".yml"):
+        raise CheckpointPathError(
+            f"--config_path={text}: no such config file or folder ({CONFIG_PATH_VALID})"
+        )
+
+
+def _policy_path_flag(value: str) -> str:
+    """How the user gave the pretrained path ``value``: the flag named in a refusal."""
+    from lerobot.configs import parser
+
+    if parser.parse_arg("policy.path") == value:
+        return "--policy.path"
+    if parser.get_path_arg("policy") == value:
+        return "policy.path (in --config_path)"
+    return "pretrained path"
+
+
+def _wrap_policy_from_pretrained() -> None:
+    from lerobot.configs.policies import PreTrainedConfig
+
+    original = PreTrainedConfig.__dict__["from_pretrained"].__func__
+    if getattr(original, "gvla_hook", False):
+        return
+
+    @functools.wraps(original)
+    def from_pretrained(cls, pretrained_name_or_path, *args, **kwargs):
+        text = str(pretrained_name_or_path)
+        check_checkpoint_path(_policy_path_flag(text), text)
+        return original(cls, pretrained_name_or_path, *args, **kwargs)
+
+    from_pretrained.gvla_hook = True  # type: ignore[attr-defined]
+    PreTrainedConfig.from_pretrained = classmethod(from_pretrained)
+
+
+def _wrap_config_path_reading() -> None:
+    from lerobot.configs import parser
+
+    original = parser.extract_path_fields_from_config
+    if getattr(original, "gvla_hook", False):
+        return
+
+    @functools.wraps(original)
+    def extract_path_fields_from_config(config_path: str, path_fields: list[str]) -> str:
+        check_config_path(config_path)
+        return original(config_path, path_fields)
+
+    extract_path_fields_from_config.gvla_hook = True  # type: ignore[attr-defined]
+    parser.extract_path_fields_from_config = extract_path_fields_from_config
+
+
+def _wrap_group_description() -> None:
+    from draccus.wrappers.dataclass_wrapper import DataclassWrapper
+
+    original = DataclassWrapper.description
+    if getattr(original.fget, "gvla_hook", False):
+        return
+
+    def description(self) -> str:
+        doc = self.dataclass.__doc__
+        if self.dataclass.__module__.split(".")[0] == "lerobot_gvla" and doc:
+            return inspect.cleandoc(doc).split("\n\n")[0]
+        return original.fget(self)
+
+    description.gvla_hook = True  # type: ignore[attr-defined]
+    DataclassWrapper.description = property(description)
 
 
 def _parsing_error_str(self: BaseException) -> str:
@@ -66,7 +223,14 @@ def own_error_types() -> tuple[type[BaseException], ...]:
     from miga_envs.errors import MigaEnvError
     from miga_taxonomy import TaxonomyError
 
-    return (TaxonomyError, MigaFormatError, MigaEnvError, MigaEnvConfigError, ParsingError)
+    return (
+        TaxonomyError,
+        MigaFormatError,
+        MigaEnvError,
+        MigaEnvConfigError,
+        ParsingError,
+        CheckpointPathError,
+    )
 
 
 class TorchcodecNoiseFilter(logging.Filter):
@@ -120,7 +284,7 @@ def _is_own(exc: BaseException) -> bool:
 
 
 def install() -> None:
-    """Install the three hooks (idempotent)."""
+    """Install the hooks (idempotent)."""
     global _installed
     if _installed:
         return
@@ -137,17 +301,39 @@ def install() -> None:
 
     hook.gvla_hook = True  # type: ignore[attr-defined]
     sys.excepthook = hook
+    _wrap_policy_from_pretrained()
+    _wrap_config_path_reading()
+    _wrap_group_description()
     _installed = True
 
 
 def check_hooks() -> None:
     """Raise ``RuntimeError`` if LeRobot or draccus changed so that a hook no longer applies."""
-    import inspect
-
     from draccus.parsers import decoding
+    from draccus.wrappers.dataclass_wrapper import DataclassWrapper
+    from lerobot.configs import eval as eval_config
+    from lerobot.configs import parser, train
     from lerobot.utils import import_utils
 
     problems = []
+    # where LeRobot reads --policy.path: both must resolve it through PreTrainedConfig.from_pretrained
+    for where, fn in (
+        ("EvalPipelineConfig.__post_init__", eval_config.EvalPipelineConfig.__post_init__),
+        (
+            "TrainPipelineConfig._resolve_pretrained_from_cli",
+            train.TrainPipelineConfig._resolve_pretrained_from_cli,
+        ),
+    ):
+        source = inspect.getsource(fn)
+        if 'get_path_arg("policy")' not in source or "PreTrainedConfig.from_pretrained(" not in source:
+            problems.append(f"lerobot.configs {where} no longer resolves --policy.path with from_pretrained")
+    wrap_source = inspect.getsource(parser.wrap)
+    if "extract_path_fields_from_config(config_path_cli" not in wrap_source:
+        problems.append(
+            "lerobot.configs.parser.wrap no longer reads --config_path with extract_path_fields_from_config"
+        )
+    if not isinstance(inspect.getattr_static(DataclassWrapper, "description"), property):
+        problems.append("draccus DataclassWrapper.description is no longer a property")
     if DRACCUS_INSTANTIATE_PREFIX not in inspect.getsource(decoding.decode_dataclass):
         problems.append(
             "draccus.parsers.decoding.decode_dataclass no longer says " + DRACCUS_INSTANTIATE_PREFIX

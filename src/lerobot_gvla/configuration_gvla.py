@@ -20,6 +20,7 @@ from typing import Any
 
 from lerobot.configs import FeatureType, NormalizationMode, PolicyFeature, PreTrainedConfig
 from lerobot.optim import AdamWConfig, CosineDecayWithWarmupSchedulerConfig
+from lerobot.optim.optimizers import OptimizerConfig
 from lerobot.policies.rtc.configuration_rtc import RTCConfig
 from lerobot.utils.constants import ACTION, OBS_IMAGES, OBS_STATE
 
@@ -37,6 +38,8 @@ logger = logging.getLogger(__name__)
 BACKBONES = ("pi05", "pi0")
 BACKBONE_SIZES = ("full", "tiny")
 GRIPPER_TOKENIZERS = ("gvla", "none", "mlp", "vqvae", "language", "noise", "padding")
+# the joint attention of the VLM + action expert (lerobot_gvla.speedups)
+ATTENTION_IMPLEMENTATIONS = ("sdpa", "eager")
 TRAIN_MODES = ("full", "gripper")
 
 # The shipped offline tokenizer (src/lerobot_gvla/assets/tiny_tokenizer).
@@ -104,6 +107,15 @@ ARCHITECTURE_FIELDS = (
     "gripper_descriptors",
     "gripper_descriptions",
 )
+
+
+@OptimizerConfig.register_subclass("gvla_adamw")
+@dataclass
+class GVLAAdamWConfig(AdamWConfig):
+    """LeRobot's AdamW (same hyper-parameters) with torch's fused kernel selectable."""
+
+    # true: torch's fused AdamW kernel (CPU and CUDA); None: torch's default (a per-tensor loop on CPU)
+    fused: bool | None = None
 
 
 @PreTrainedConfig.register_subclass("gvla")
@@ -175,6 +187,18 @@ class GVLAConfig(PreTrainedConfig):
     # Training: the dataset decodes only the video streams the policy reads (no depth, no camera
     # outside its inputs); true decodes every stream (lerobot_gvla.dataset_streams).
     decode_unused_streams: bool = False
+    # Speed, same computation up to float rounding (lerobot_gvla.speedups; docs/policy.md has what
+    # each one buys). A batch keeps its language columns up to its longest prompt (the rest is
+    # padding, masked out of attention anyway).
+    trim_language_padding: bool = True
+    # The joint VLM + action-expert attention: "sdpa" (torch's fused scaled_dot_product_attention)
+    # or "eager" (LeRobot's explicit softmax(QK^T)V, as pi0 / pi0.5 compute it).
+    attention_implementation: str = "sdpa"
+    # AdamW's fused kernel (one kernel for every parameter instead of a loop of small ones)
+    optimizer_fused: bool = True
+    # On CPU, keep freed heap memory in the process (glibc's trim / mmap thresholds): no page-fault
+    # storm at every step. Process-wide; no effect on CUDA or outside glibc.
+    cpu_allocator_tuning: bool = True
 
     optimizer_lr: float = 2.5e-5
     optimizer_betas: tuple[float, float] = (0.9, 0.95)
@@ -254,6 +278,9 @@ class GVLAConfig(PreTrainedConfig):
     # dimension, recorded at training time (lerobot_gvla.layouts). A checkpoint runs only on data and
     # robots of this layout. None: not recorded (an older checkpoint).
     trained_layout: dict[str, dict[str, Any]] | None = None
+    # The repo ids of the datasets this checkpoint was trained on (those of an `init_from` source
+    # first), recorded at training time so that the checkpoint's own model card names its data.
+    trained_datasets: list[str] | None = None
 
     # --- adaptation -------------------------------------------------------------------------------------
     # Gripper instances to adapt to ("name", its type from the taxonomy or the dataset, or
@@ -278,6 +305,7 @@ class GVLAConfig(PreTrainedConfig):
         self._check_choice("backbone_size", BACKBONE_SIZES)
         self._check_choice("gripper_tokenizer", GRIPPER_TOKENIZERS)
         self._check_choice("train_mode", TRAIN_MODES)
+        self._check_choice("attention_implementation", ATTENTION_IMPLEMENTATIONS)
         if self.baseline_moa and self.gripper_tokenizer in ("gvla", "none"):
             raise ValueError(
                 f"baseline_moa applies to the baseline tokenizers (mlp, vqvae, language, noise, padding), "
@@ -340,6 +368,9 @@ class GVLAConfig(PreTrainedConfig):
             raise ValueError(f"Invalid {name} {getattr(self, name)!r}; valid: {', '.join(valid)}")
 
     def _copy_architecture_from(self, source: str) -> None:
+        from lerobot_gvla.cli_hooks import check_checkpoint_path
+
+        check_checkpoint_path("--policy.init_from", source)  # a mistyped local folder is not a hub id
         cfg_file = Path(source) / "config.json"
         if not cfg_file.is_file():
             try:
@@ -365,6 +396,8 @@ class GVLAConfig(PreTrainedConfig):
                 setattr(self, name, value)
         if saved.get("trained_grippers") is not None:  # what the source was trained on stays "seen"
             self.trained_grippers = [dict(g) for g in saved["trained_grippers"]]
+        if saved.get("trained_datasets"):  # and so was its data
+            self.trained_datasets = list(saved["trained_datasets"])
         if self.n_action_steps > self.chunk_size:
             self.n_action_steps = min(saved.get("n_action_steps", self.chunk_size), self.chunk_size)
         self.init_from_applied = True
@@ -461,12 +494,13 @@ class GVLAConfig(PreTrainedConfig):
             )
 
     def get_optimizer_preset(self) -> AdamWConfig:
-        return AdamWConfig(
+        return GVLAAdamWConfig(
             lr=self.optimizer_lr,
             betas=self.optimizer_betas,
             eps=self.optimizer_eps,
             weight_decay=self.optimizer_weight_decay,
             grad_clip_norm=self.optimizer_grad_clip_norm,
+            fused=self.optimizer_fused,
         )
 
     def get_scheduler_preset(self):

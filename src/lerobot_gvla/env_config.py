@@ -108,18 +108,20 @@ def _make_env(
     max_episode_steps: int | None,
     seed_cell: str | None = None,
     vocabulary: dict[str, list[str]] | None = None,
+    disable_env_checker: bool = True,
 ):
     """Top-level (picklable) factory for one env of a vector env.
 
     ``seed_cell``: reset seeds go through the benchmark protocol of that cell (:class:`BenchmarkSeeds`).
     ``vocabulary``: the gripper vocabulary the env must declare (checked when the env is built).
+    ``disable_env_checker``: gymnasium's ``gym.make`` flag (``--env.disable_env_checker``).
     """
 
     def _factory() -> gym.Env:
         import miga_envs  # noqa: F401  (registers the miga/* ids)
 
         extra = {"max_episode_steps": max_episode_steps} if max_episode_steps else {}
-        env = gym.make(gym_id, disable_env_checker=True, **kwargs, **extra)
+        env = gym.make(gym_id, disable_env_checker=disable_env_checker, **kwargs, **extra)
         if vocabulary is not None:
             where = f"{gym_id} ({kwargs.get('platform')}, {kwargs.get('gripper')})"
             declared = check_vocabulary_layout(
@@ -142,37 +144,57 @@ def _make_env(
 @EnvConfig.register_subclass("miga")
 @dataclass
 class MigaEnvConfig(EnvConfig):
-    """MiGA MuJoCo tasks for lerobot-eval.
+    """MiGA MuJoCo tasks for lerobot-eval (``lerobot-eval --env.type=miga``).
 
-    ``task``: a category (``flat``, ``stacked``, ``constrained``, ``semantic``), ``all`` (every
-    benchmark task) or a task name (``FlatBoxEdge``) / gymnasium id (``miga/FlatBoxEdge-v0``).
-    ``grippers`` / ``platforms``: the gripper instances and arms to evaluate (each cell must be
-    supported by the task; unsupported (task, gripper) pairs of a category are skipped).
-    ``fps``: the simulator's control rate (20 control steps per second).
-    ``obs_type``: ``rgb`` (front and wrist cameras plus state) or ``state``; ``rgbd`` is refused
-    (lerobot-eval's observation path keeps only the ``pixels`` cameras, so depth would reach no policy).
-    ``benchmark_seeds``: reset each episode with the benchmark protocol's seed of its cell (seeds
-    disjoint from every seed miga-generate uses; see :mod:`lerobot_gvla.benchmark.protocol`);
-    false passes lerobot-eval's seeds through unchanged.
-    ``variant``: the object variant every env is made with (``gym.make(id, variant=...)``):
-    ``train`` (the training objects) or ``novel`` (zero-shot objects sharing their functional
-    attributes; ``miga_envs.list_variants()``); every selected task must have it.
+    One evaluation covers every (task, platform, gripper) cell that ``--env.task``,
+    ``--env.grippers`` and ``--env.platforms`` select and the task supports, for instance
+    ``--env.task=FlatCase --env.grippers=[franka_hand,ur10_suction_cup] --env.platforms=[franka_panda,ur10]``
+    or ``--env.task=flat`` (every flat task with the default ``franka_hand`` on ``franka_panda``).
+    Each flag's help (``lerobot-eval --env.type=miga --help``) is the comment above its field.
+
     Envs are created lazily: no env exists (and no worker process runs) until lerobot-eval first
-    uses a cell, and each cell's envs are closed before the next starts.
+    uses a cell, and each cell's envs are closed before the next starts. With
+    ``--eval.use_async_envs=true`` the worker processes start with multiprocessing's
+    ``forkserver`` method (LeRobot's lazy vector env), never a plain fork of lerobot-eval.
     """
 
+    # What to evaluate: all (every benchmark task), a category (flat, stacked, constrained,
+    # semantic: its benchmark tasks), a task name (e.g. FlatCase; miga_envs.list_tasks() lists them)
+    # or its gymnasium id (miga/FlatCase-v0)
     task: str = "all"
+    # Gripper instances to evaluate, e.g. [franka_hand,ur10_suction_cup] (the taxonomy's instances).
+    # Within a category a (task, gripper) pair the task does not support is skipped; for a single
+    # task it is refused
     grippers: list[str] = field(default_factory=lambda: ["franka_hand"])
+    # Arms to evaluate, e.g. [franka_panda,ur10] (the taxonomy's platforms that have an arm model)
     platforms: list[str] = field(default_factory=lambda: ["franka_panda"])
+    # Control steps per second: 20, the envs' fixed control rate. LeRobot reads it (e.g. as the
+    # frame rate of videos it logs); another value does not change the simulation
     fps: int = 20
+    # Side in pixels of the square front and wrist camera images
     image_size: int = 128
+    # rgb (front and wrist cameras plus state) or state (no cameras: nothing is rendered). rgbd is
+    # refused: lerobot-eval keeps only the pixels cameras, so depth would reach no policy
     obs_type: str = "rgb"
+    # What env.render() returns: rgb_array (the front camera image, for lerobot-eval's videos)
     render_mode: str = "rgb_array"
+    # Control steps after which an episode is cut short; unset: each task's own step limit
     episode_length: int | None = None
+    # true: reset each episode with the benchmark protocol's seed of its cell (disjoint from every
+    # seed miga-generate uses); false: lerobot-eval's own seeds, unchanged
     benchmark_seeds: bool = True
+    # Object variant of every env: train (the training objects) or novel (zero-shot objects that
+    # share their functional attributes; miga_envs.list_variants()). Every selected task must have it
     variant: str = "train"
+    # Filled in from obs_type and image_size (the observation and action features lerobot-eval
+    # maps to the policy's); not meant to be set
     features: dict[str, PolicyFeature] = field(default_factory=dict)
+    # Filled in with features: each env feature's policy key (agent_pos -> observation.state, ...)
     features_map: dict[str, str] = field(default_factory=dict)
+    # Cells lerobot-eval evaluates at once, in threads (1: one after the other, each closed first)
+    max_parallel_tasks: int = 1
+    # true: skip gymnasium's passive env checker on every env; false: run it (slower)
+    disable_env_checker: bool = True
 
     def __post_init__(self) -> None:
         if self.obs_type not in ("rgb", "rgbd", "state"):
@@ -331,6 +353,7 @@ class MigaEnvConfig(EnvConfig):
                 self.episode_length,
                 seed_cell=group if self.benchmark_seeds else None,
                 vocabulary=vocab,
+                disable_env_checker=self.disable_env_checker,
             )
             vec = make_lazy_vector_env([factory] * n_envs, use_async, spaces.get(task["name"]))
             spaces.setdefault(task["name"], (vec.observation_space, vec.action_space, vec.metadata))

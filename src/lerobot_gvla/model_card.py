@@ -7,7 +7,10 @@ observation carries none, the cameras the policy actually reads (depth streams o
 stay out), the action / state layout it was trained on (``trained_layout``: layout name, dimension,
 the feature names when they are few), the rollout command and the fine-tune habit
 (``--policy.path=<this checkpoint>`` on data of that layout, ``--policy.init_from`` on another); and
-a warning when a ``backbone_size=full`` model started from random weights.
+a warning when a ``backbone_size=full`` model started from random weights. Both the card that
+``save_pretrained`` writes next to the weights and the one a hub push uploads say how to install and
+import the plugin, and name the training datasets (``trained_datasets`` of the config) in their
+``datasets`` metadata.
 """
 
 from __future__ import annotations
@@ -27,6 +30,33 @@ RANDOM_WEIGHTS_WARNING = (
 )
 
 DEFAULT_BACKBONE_CHECKPOINTS = {"pi05": "lerobot/pi05_base", "pi0": "lerobot/pi0_base"}
+
+#: the distribution a user installs (pyproject's name) and the module that registers gvla with LeRobot
+DISTRIBUTION = "lerobot_policy_gvla"
+INSTALL_LINE = f"pip install {DISTRIBUTION}"
+IMPORT_LINE = f"import {DISTRIBUTION}"
+
+#: LeRobot robot types of the taxonomy's platforms that LeRobot drives over a serial port; the rollout
+#: example of a joint-position checkpoint trained on one of these arms names it
+LEROBOT_ROBOT_TYPES = {"so100": "so100_follower", "so101": "so101_follower", "koch": "koch_follower"}
+
+
+def record_trained_dataset(config: Any, dataset_meta: Any | None) -> None:
+    """Training (a policy built with its dataset): add the dataset's repo id to ``trained_datasets``."""
+    repo_id = getattr(dataset_meta, "repo_id", None)
+    if not repo_id:
+        return
+    known = list(getattr(config, "trained_datasets", None) or [])
+    if repo_id not in known:
+        config.trained_datasets = [*known, str(repo_id)]
+
+
+def card_datasets(config: Any, dataset_repo_id: str | None = None) -> list[str]:
+    """The datasets a card names: those the checkpoint recorded, then ``dataset_repo_id`` (a push's)."""
+    out = [str(d) for d in (getattr(config, "trained_datasets", None) or [])]
+    if dataset_repo_id and dataset_repo_id not in out:
+        out.append(str(dataset_repo_id))
+    return out
 
 
 def random_weights_warning(config: Any) -> str | None:
@@ -51,6 +81,15 @@ def base_model(config: Any) -> str | None:
         if name:
             return str(name)
     return None
+
+
+def base_model_flags(config: Any) -> str | None:
+    """The ``lerobot-train`` flags of a new gvla run from the card's base model (None: ``--policy.path``)."""
+    if config.init_from:
+        return f"--policy.type=gvla --policy.init_from={config.init_from}"
+    if config.pretrained_backbone:
+        return f"--policy.type=gvla --policy.pretrained_backbone={config.pretrained_backbone}"
+    return None  # the base model is the gvla checkpoint itself (pretrained_path): --policy.path is right
 
 
 def used_cameras(config: Any) -> list[str]:
@@ -110,6 +149,65 @@ def _layout_lines(trained: dict[str, Any] | None) -> list[str]:
     ]
 
 
+def _trained_platforms(config: Any) -> list[str]:
+    fixed = getattr(config, "fixed_gripper", None) or {}
+    found = [g["platform"] for g in (getattr(config, "trained_grippers", None) or []) if g.get("platform")]
+    if fixed.get("platform"):
+        found.insert(0, fixed["platform"])
+    return list(dict.fromkeys(found))
+
+
+def rollout_robot_type(config: Any) -> str | None:
+    """The LeRobot ``--robot.type`` this checkpoint runs on, when it is certain, else None.
+
+    Only a joint-position checkpoint trained on one arm that LeRobot drives (``so101`` ->
+    ``so101_follower``, ...) names one: an eef-delta checkpoint's state is the simulator's end-effector
+    pose, which no LeRobot arm reports, and a native layout is whatever robot recorded it.
+    """
+    state = (getattr(config, "trained_layout", None) or {}).get("state") or {}
+    platforms = _trained_platforms(config)
+    if state.get("layout") != "joint_pos" or len(platforms) != 1:
+        return None
+    return LEROBOT_ROBOT_TYPES.get(platforms[0])
+
+
+def _env_selection(config: Any) -> str:
+    """``--env.grippers=... --env.platforms=...`` of the trained grippers (placeholders when unknown)."""
+    grippers = getattr(config, "trained_grippers", None) or []
+    instances = list(dict.fromkeys(g["instance"] for g in grippers if g.get("instance")))
+    platforms = _trained_platforms(config)
+    return (
+        f"--env.grippers='[{','.join(instances) or '<gripper>'}]' "
+        f"--env.platforms='[{','.join(platforms) or '<arm>'}]'"
+    )
+
+
+def _install_lines(ckpt: str) -> list[str]:
+    """How to install the plugin and load the checkpoint from Python."""
+    return [
+        "### Install and load",
+        "",
+        f"The `gvla` policy type comes from the LeRobot plugin `{DISTRIBUTION}`; install it next to LeRobot:",
+        "",
+        "```bash",
+        INSTALL_LINE,
+        "```",
+        "",
+        "LeRobot's commands (`lerobot-train`, `lerobot-eval`, `lerobot-rollout`) import installed plugins "
+        "themselves. From Python, import it before loading the checkpoint (otherwise LeRobot answers "
+        "`Policy type 'gvla' ... is not registered`):",
+        "",
+        "```python",
+        f"{IMPORT_LINE}  # registers the gvla policy, its processors and the miga env with LeRobot",
+        "from lerobot.policies.factory import make_pre_post_processors",
+        "from lerobot_gvla.modeling_gvla import GVLAPolicy",
+        "",
+        f'policy = GVLAPolicy.from_pretrained("{ckpt}")',
+        f'preprocessor, postprocessor = make_pre_post_processors(policy.config, pretrained_path="{ckpt}")',
+        "```",
+    ]
+
+
 def _grippers_table(grippers: list[dict[str, str]]) -> str:
     rows = ["| platform | type | instance |", "|---|---|---|"]
     rows += [f"| {g['platform']} | {g['type']} | {g['instance']} |" for g in grippers]
@@ -124,7 +222,8 @@ def gvla_card_section(
 ) -> str:
     """The gvla part of the card as Markdown (``checkpoint``: the name users pass as ``--policy.path``)."""
     ckpt = checkpoint or getattr(config, "repo_id", None) or "<this checkpoint>"
-    data = dataset_repo_id or "<your MiGA dataset>"
+    recorded = card_datasets(config, dataset_repo_id)
+    data = dataset_repo_id or (recorded[-1] if recorded else "<your MiGA dataset>")
     parts = ["## GVLA", ""]
     warning = random_weights_warning(config)
     if warning is not None:
@@ -142,6 +241,7 @@ def gvla_card_section(
         + (", ".join(f"`{c}`" for c in cams) or "none")
         + (f" (not read: {', '.join(f'`{d}`' for d in dropped)})" if dropped else "")
     )
+    parts += ["", *_install_lines(ckpt)]
     vocab = config.gripper_vocabulary or {}
     if vocab:
         parts += ["", "### Gripper vocabulary", ""]
@@ -172,19 +272,36 @@ def gvla_card_section(
             "`--policy.fixed_gripper='{platform: ..., type: ..., instance: ...}'`."
         )
     state = (getattr(config, "trained_layout", None) or {}).get("state") or {}
+    robot = rollout_robot_type(config)
     if state.get("layout") not in (None, "joint_pos") and state.get("dim") is not None:
+        simulated = str(state["layout"]).startswith("miga_eef")
+        refused = (
+            " LeRobot's arms report joint positions (an SO-101 follower's state is its 6 `<joint>.pos` values) "
+            "and are refused at the first observation; on such an arm, record data in its layout and start a "
+            "new run from these weights (`--policy.init_from`, below)."
+            if simulated
+            else ""
+        )
         parts += [
             "",
             f"Its state layout is `{state['layout']}` ({state['dim']}-D): the robot's `observation.state` must "
-            f"have {state['dim']} values (a joint-position arm such as the SO-101 follower is refused); "
-            f"`lerobot-eval --policy.path={ckpt} --env.type=miga` runs it in the MiGA simulator.",
+            f"have these {state['dim']} values.{refused} `lerobot-eval --policy.path={ckpt} --env.type=miga` "
+            "runs it in the MiGA simulator:",
+            "",
+            "```bash",
+            f"lerobot-eval --policy.path={ckpt} --env.type=miga --env.task=<task or category, e.g. flat> \\",
+            f"  {_env_selection(config)} --eval.n_episodes=10",
+            "```",
+            "",
+            f"and `lerobot-rollout` on a robot that reports that {state['dim']}-D state:",
         ]
+    port = "/dev/ttyACM0" if robot else "<your robot port>"
     parts += [
         "",
         "```bash",
         "lerobot-rollout --strategy.type=base \\",
         f"  --policy.path={ckpt} \\",
-        "  --robot.type=so101_follower --robot.port=/dev/ttyACM0 \\",
+        f"  --robot.type={robot or '<your robot type>'} --robot.port={port} \\",
         f'  --robot.cameras="{{ {_camera_spec(cams)} }}" \\',
         '  --task="<the task>" --duration=60',
         "```",
@@ -228,7 +345,7 @@ def gvla_model_card(
         pipeline_tag="robotics",
         tags=sorted(set(tags or []) | {"robotics", "lerobot", "gvla", "multi-gripper"}),
         model_name="gvla",
-        datasets=dataset_repo_id,
+        datasets=card_datasets(config, dataset_repo_id) or None,
         base_model=hub_source,
     )
     context = _build_card_context(cfg, dataset_meta, config.input_features, config.output_features)
@@ -239,7 +356,30 @@ def gvla_model_card(
         files("lerobot.templates").joinpath("lerobot_modelcard_template.md").read_text(encoding="utf-8")
     )
     card = ModelCard.from_template(card_data, template_str=template, **context)
+    text = card.text
+    if hub_source and base_model_flags(config) is not None:
+        # LeRobot's "Train your own policy" fine-tunes with --policy.path=<base model>, which would
+        # train the base model's own policy type; a gvla run starts from it with these flags instead
+        text = text.replace(f"--policy.path={hub_source} ", f"{base_model_flags(config)} ")
     card.text = (
-        card.text.rstrip() + "\n\n" + gvla_card_section(config, dataset_repo_id, dataset_meta, checkpoint)
+        _with_install_note(text).rstrip()
+        + "\n\n"
+        + gvla_card_section(config, dataset_repo_id, dataset_meta, checkpoint)
     )
     return card
+
+
+#: under the card's title: LeRobot's "How to Get Started" comes first and knows nothing of the plugin
+INSTALL_NOTE = (
+    f"> This is a LeRobot plugin policy: `{INSTALL_LINE}` first, and in Python `{IMPORT_LINE}` before "
+    "loading it (LeRobot's commands import the plugin themselves). See [Install and load](#install-and-load)."
+)
+
+
+def _with_install_note(text: str) -> str:
+    """``text`` with :data:`INSTALL_NOTE` after its first ``# `` title (at the top when it has none)."""
+    lines = text.split("\n")
+    for i, line in enumerate(lines):
+        if line.startswith("# "):
+            return "\n".join([*lines[: i + 1], "", INSTALL_NOTE, *lines[i + 1 :]])
+    return INSTALL_NOTE + "\n\n" + text

@@ -14,7 +14,7 @@ import builtins
 import logging
 from collections import deque
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import torch
 import torch.nn.functional as F
@@ -26,7 +26,7 @@ from lerobot.policies.rtc.modeling_rtc import RTCProcessor
 from lerobot.utils.constants import ACTION, OBS_LANGUAGE_ATTENTION_MASK, OBS_LANGUAGE_TOKENS, OBS_STATE
 from torch import Tensor, nn
 
-from miga_taxonomy import GRIPPER_KEYS, GRIPPER_LEVELS
+from miga_taxonomy import EPISODE_COLUMNS, GRIPPER_KEYS, GRIPPER_LEVELS, OBS_GRIPPER_PREFIX
 
 from .backbones import (
     GripperContext,
@@ -46,8 +46,10 @@ from .gripper_tokenizer import (
 )
 from .layouts import check_layout_fits, record_trained_layout
 from .moa import DualMoA, load_balance_loss
-from .model_card import gvla_model_card, random_weights_warning
+from .model_card import gvla_model_card, random_weights_warning, record_trained_dataset
+from .speedups import keep_freed_heap_memory, trim_language_padding
 from .vocabulary import (
+    MIGA_JSON,
     GripperVocabularyError,
     adaptation_sources,
     check_checkpoint_files,
@@ -60,6 +62,38 @@ logger = logging.getLogger(__name__)
 T = TypeVar("T", bound="GVLAPolicy")
 
 GRIPPER_MODULES = ("gripper_conditioner", "moa", "gripper_head")
+
+
+def unrepaired_dataset_warning(dataset_meta: Any) -> str | None:
+    """One line when a training dataset has gripper features but lost its MiGA metadata, else None.
+
+    LeRobot's dataset tools (``lerobot-edit-dataset``, ``aggregate_datasets``) keep the
+    ``observation.gripper.*`` features but drop ``meta/miga.json`` (and, for delete_episodes / split,
+    the ``miga/*`` columns of meta/episodes). Training still works from the frames' ids, so this is a
+    warning, not an error: it names the ``miga-repair`` command that puts the metadata back.
+    """
+    features = getattr(dataset_meta, "features", None)
+    root = getattr(dataset_meta, "root", None)
+    if not isinstance(features, dict) or root is None:
+        return None
+    if not any(str(key).startswith(OBS_GRIPPER_PREFIX) for key in features):
+        return None  # a plain LeRobot dataset (a robot recording): nothing MiGA to lose
+    missing = []
+    if not (Path(root) / MIGA_JSON).is_file():
+        missing.append(MIGA_JSON)
+    episodes = getattr(dataset_meta, "episodes", None)
+    columns = set(getattr(episodes, "column_names", None) or [])
+    if episodes is not None and EPISODE_COLUMNS["instance"] not in columns:
+        missing.append("the miga/* columns of meta/episodes")
+    if not missing:
+        return None
+    repo_id = getattr(dataset_meta, "repo_id", None) or "<repo_id>"
+    return (
+        f"dataset {repo_id!r} at {root} has gripper features (observation.gripper.*) but no MiGA metadata "
+        f"({' and '.join(missing)} missing: a LeRobot tool such as lerobot-edit-dataset drops them), so training "
+        "reads the frames' gripper ids alone, without the per-episode gripper checks and descriptions; "
+        f"rebuild it with `miga-repair --repo_id={repo_id} --root={root}`"
+    )
 
 
 class GVLAPolicy(PreTrainedPolicy):
@@ -86,6 +120,10 @@ class GVLAPolicy(PreTrainedPolicy):
         config.validate_features()
         config.resolve_vocabulary(dataset_meta)
         record_trained_layout(config, dataset_meta)
+        record_trained_dataset(config, dataset_meta)
+        unrepaired = unrepaired_dataset_warning(dataset_meta)
+        if unrepaired is not None:  # lerobot-train builds the policy right after loading its dataset
+            logger.warning("GVLA: %s", unrepaired)
         from .dataset_streams import select_streams_for
 
         select_streams_for(config, dataset_meta)  # the dataset decodes only the streams read here
@@ -96,6 +134,9 @@ class GVLAPolicy(PreTrainedPolicy):
         self.model = build_backbone(
             config.backbone, self.backbone_config, config.backbone_size, tiny, self.rtc_processor
         )
+        self.model._gvla_runtime.fused_attention = config.attention_implementation == "sdpa"
+        if config.cpu_allocator_tuning and str(config.device or "cpu").startswith("cpu"):
+            keep_freed_heap_memory()
         vlm_width, expert_width, depth = (
             self.model.vlm_width,
             self.model.expert_width,
@@ -149,8 +190,14 @@ class GVLAPolicy(PreTrainedPolicy):
     # Model card, PEFT
     # ------------------------------------------------------------------------------------------------
     def _save_pretrained(self, save_directory: Path, state_dict: dict[str, Tensor] | None = None) -> None:
-        """LeRobot's files plus README.md, the gvla model card (see :mod:`lerobot_gvla.model_card`)."""
+        """LeRobot's files plus README.md, the gvla model card (see :mod:`lerobot_gvla.model_card`).
+
+        The weights get the umask's mode: safetensors writes them through a 0600 temporary file.
+        """
+        from lerobot_gvla.miga.atomic import follow_umask
+
         super()._save_pretrained(save_directory, state_dict=state_dict)
+        follow_umask(Path(save_directory).glob("*.safetensors"))
         try:
             card = gvla_model_card(self, None, self.config.license, self.config.tags)
             card.save(str(Path(save_directory) / "README.md"))
@@ -402,6 +449,8 @@ class GVLAPolicy(PreTrainedPolicy):
     def _backbone_inputs(self, batch):
         images, img_masks = self._preprocess_images(batch)
         tokens, masks = batch[OBS_LANGUAGE_TOKENS], batch[OBS_LANGUAGE_ATTENTION_MASK]
+        if self.config.trim_language_padding:
+            tokens, masks = trim_language_padding(tokens, masks)
         state = (
             pad_vector(batch[OBS_STATE], self.config.max_state_dim) if self.config.backbone == "pi0" else None
         )

@@ -25,6 +25,7 @@ import os as _os
 _os.environ.setdefault("MUJOCO_GL", "egl")
 _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
 
+from miga_envs import rendering as _rendering  # noqa: F401  (its at-fork hooks: before any fork)
 from miga_envs import tasks as _tasks
 from miga_envs.errors import InvalidActionError, MigaEnvError, ResetNeededError
 from miga_envs.registration import get_task_class, list_tasks, list_variants, register_task

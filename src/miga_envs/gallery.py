@@ -1,17 +1,23 @@
 """Contact sheet of every gripper on every arm (front and wrist views), plus a build table.
 
-python -m miga_envs.gallery --out docs/gallery.png        # or: miga-gallery --out ...
+    miga-gallery --out=docs/gallery.png       # or: python -m miga_envs.gallery --out docs/gallery.png
+    miga-gallery --platforms=franka_panda,ur5 --grippers=franka_hand --out=/tmp/sheet.png
+
+The table (stdout) gives each combination's model size, gripper mass, build and reset times and
+the tcp's distance from its home pose.
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from miga_envs.cli import Names, parse
 from miga_envs.robots import arm_names
 from miga_taxonomy import TaxonomyError, default_taxonomy
 
@@ -75,13 +81,18 @@ def contact_sheet(cells: dict[tuple[str, str], np.ndarray | None], platforms, gr
     from PIL import Image, ImageDraw
 
     cell_w, cell_h = 2 * size, size + LABEL_H
-    head_w, head_h = 130, 22
+    font, small = _font(14), _font(11)
+    tax = default_taxonomy()
+    # the label column is as wide as the longest gripper name (plus a margin), so that no name
+    # runs into the first picture
+    probe = ImageDraw.Draw(Image.new("RGB", (1, 1)))
+    widths = [probe.textlength(g, font=font) for g in grippers]
+    widths += [probe.textlength(tax.type_of(g), font=small) for g in grippers]
+    head_w, head_h = max(130, int(max(widths, default=0)) + 12), 22
     W = head_w + len(platforms) * (cell_w + GAP)
     H = head_h + len(grippers) * (cell_h + GAP)
     sheet = Image.new("RGB", (W, H), (30, 30, 34))
     draw = ImageDraw.Draw(sheet)
-    font, small = _font(14), _font(11)
-    tax = default_taxonomy()
     for j, p in enumerate(platforms):
         draw.text((head_w + j * (cell_w + GAP) + 4, 3), p, fill=(240, 240, 240), font=font)
     for i, g in enumerate(grippers):
@@ -93,8 +104,12 @@ def contact_sheet(cells: dict[tuple[str, str], np.ndarray | None], platforms, gr
             img = cells.get((p, g))
             if img is None:
                 draw.rectangle([x0, y0, x0 + cell_w - 1, y0 + size - 1], fill=(60, 60, 66))
-                draw.text(
-                    (x0 + cell_w // 2 - 30, y0 + size // 2 - 6), "no model", fill=(200, 120, 120), font=font
+                draw.text(  # centred in the empty cell, whatever the font
+                    (x0 + cell_w // 2, y0 + size // 2),
+                    "no model",
+                    fill=(200, 120, 120),
+                    font=font,
+                    anchor="mm",
                 )
             else:
                 sheet.paste(Image.fromarray(img), (x0, y0))
@@ -129,20 +144,42 @@ def format_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+@dataclass
+class GalleryConfig:
+    """The flags of miga-gallery."""
+
+    # PNG file to write
+    out: str = "docs/gallery.png"
+    # pixels per camera view (each cell is two views side by side)
+    size: int = 160
+    # platforms to show, e.g. franka_panda,ur5; None: every arm with a model
+    platforms: Names | None = None
+    # gripper instances to show, e.g. franka_hand,robotiq_2f85; None: every instance
+    grippers: Names | None = None
+
+    def __post_init__(self) -> None:
+        if self.size < 1:
+            raise ValueError(f"--size={self.size}: give a positive number of pixels per camera view")
+
+
+def parse_args(argv: Sequence[str] | None = None) -> GalleryConfig:
+    """The command line of miga-gallery as its config (exit code 2 with one line for a bad value)."""
+    return parse(GalleryConfig, argv, prog="miga-gallery", description=__doc__)
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", default="docs/gallery.png", help="PNG file to write")
-    ap.add_argument("--size", type=int, default=160, help="pixels per camera view")
-    ap.add_argument("--platforms", nargs="*", default=None, help="subset of platforms")
-    ap.add_argument("--grippers", nargs="*", default=None, help="subset of gripper instances")
-    args = ap.parse_args(argv)
+    args = parse_args(argv)
     tax = default_taxonomy()
     platforms = args.platforms or list(arm_names())
     grippers = args.grippers or list(tax.instance_names)
-    for p in platforms:
-        tax.platform(p)
-    for g in grippers:
-        tax.instance(g)
+    try:  # an unknown name is a bad flag value: one line, not a traceback
+        for p in platforms:
+            tax.platform(p)
+        for g in grippers:
+            tax.instance(g)
+    except TaxonomyError as err:
+        print(f"miga-gallery: error: {' '.join(str(err).split())}", file=sys.stderr)
+        return 2
     rows, cells = [], {}
     for g in grippers:
         for p in platforms:

@@ -8,15 +8,40 @@ Shadows, reflections, fog, haze and MSAA are off: software rendering (llvmpipe) 
 
 The GL context is created lazily on the first render, so building an env in a parent process
 (e.g. before ``AsyncVectorEnv`` forks) never touches EGL.
+
+**Forking after rendering.** Mesa's EGL driver cannot be used in a child forked after the parent
+initialised it: the child's first GL call waits forever on the parent's driver threads, which a
+fork does not copy. So, right before any ``os.fork`` (multiprocessing's default ``fork`` start
+method included), a hook releases the GL contexts of every renderer in this process and terminates
+the EGL display that this module initialised; each renderer builds a fresh context on its next
+render, in the parent and in the child alike. Where that cannot be done (a display that another
+library initialised, another backend, a release that failed), the child's first render raises a
+one-line :class:`~miga_envs.errors.MigaEnvError` naming the fix (``context="spawn"``) instead of
+hanging.
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
+import sys
+import weakref
 
 import mujoco
 import numpy as np
+
+from miga_envs.errors import MigaEnvError
+
+#: every renderer whose GL context is alive in this process (released before a fork)
+_LIVE: weakref.WeakSet[RGBDRenderer] = weakref.WeakSet()
+#: whether this module's first context initialised ``mujoco.egl``'s display (so may terminate it)
+_owns_egl_display = False
+#: the MUJOCO_GL backends this process created contexts with (only egl's state is released at a fork)
+_rendered_backends: set[str] = set()
+#: in a forked child: why the GL state inherited from the parent cannot be used (None: it can)
+_inherited_gl: str | None = None
+#: renderers of a forked child whose inherited GL objects must never be freed (freeing them calls
+#: into the parent's driver state and can hang): kept alive here for the life of the process
+_abandoned: list[tuple] = []
 
 
 def _gl_context(width: int, height: int):
@@ -30,6 +55,52 @@ def _gl_context(width: int, height: int):
     else:
         raise RuntimeError(f"unsupported MUJOCO_GL={backend!r}; use egl, osmesa or glfw")
     return GLContext(width, height)
+
+
+def _egl_display_initialised() -> bool:
+    egl = sys.modules.get("mujoco.egl")
+    return egl is not None and egl.EGL_DISPLAY is not None
+
+
+def _release_gl_before_fork() -> None:
+    """``os.register_at_fork(before=...)``: leave no initialised EGL state for a child to inherit."""
+    global _owns_egl_display
+    released = True
+    for renderer in list(_LIVE):
+        try:
+            renderer.close()
+        except Exception:  # e.g. its context is current in another thread: the child will refuse
+            released = False
+    if released and _owns_egl_display and _egl_display_initialised():
+        egl = sys.modules["mujoco.egl"]
+        try:
+            egl.egl_ext.eglTerminate(egl.EGL_DISPLAY)
+            egl.EGL_DISPLAY = None  # mujoco.egl initialises a new display with the next context
+            _owns_egl_display = False
+        except Exception:
+            pass
+
+
+def _check_inherited_gl_in_child() -> None:
+    """``os.register_at_fork(after_in_child=...)``: note GL state the parent could not release."""
+    global _inherited_gl, _owns_egl_display
+    _owns_egl_display = False
+    for renderer in list(_LIVE):  # never free these here: that would call into the parent's driver
+        _abandoned.append((renderer._ctx, renderer._con, renderer._scn))
+        renderer._ctx = renderer._con = renderer._scn = None
+        _LIVE.discard(renderer)
+    if _egl_display_initialised():
+        _inherited_gl = (
+            "an EGL display was still initialised at the fork (another library's, or one whose "
+            "contexts could not be released)"
+        )
+    elif _rendered_backends - {"egl"}:
+        _inherited_gl = f"it had rendered with MUJOCO_GL={'/'.join(sorted(_rendered_backends - {'egl'}))}"
+    else:
+        _inherited_gl = None
+
+
+os.register_at_fork(before=_release_gl_before_fork, after_in_child=_check_inherited_gl_in_child)
 
 
 class RGBDRenderer:
@@ -60,7 +131,20 @@ class RGBDRenderer:
         self.far = float(model.vis.map.zfar * extent)
 
     def _init_gl(self) -> None:
+        global _owns_egl_display
+        if _inherited_gl is not None:
+            raise MigaEnvError(
+                f"cannot render in this process (pid {os.getpid()}): it was forked from a parent that "
+                f"had rendered, and {_inherited_gl}, so rendering here would hang; start the worker "
+                'processes with context="spawn" (AsyncVectorEnv(..., context="spawn") or '
+                'gymnasium.make_vec(..., vector_kwargs={"context": "spawn"}))'
+            )
+        display_before = _egl_display_initialised()
         self._ctx = _gl_context(self.width, self.height)
+        _rendered_backends.add(os.environ.get("MUJOCO_GL", "egl").lower())
+        if not display_before and _egl_display_initialised():
+            _owns_egl_display = True
+        _LIVE.add(self)
         self._ctx.make_current()
         self._con = mujoco.MjrContext(self.model, mujoco.mjtFontScale.mjFONTSCALE_50.value)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._con)
@@ -111,16 +195,25 @@ class RGBDRenderer:
         return out
 
     def close(self) -> None:
-        if self._con is not None:
-            try:
-                self._ctx.make_current()
-                self._con.free()
-            finally:
+        """Free the GL context (a later render builds a new one)."""
+        try:
+            if self._con is not None:
+                try:
+                    self._ctx.make_current()
+                    self._con.free()
+                finally:
+                    self._ctx.free()
+            elif self._ctx is not None:  # _init_gl failed after creating the context
                 self._ctx.free()
-        self._con = None
-        self._ctx = None
-        self._scn = None
+        finally:
+            self._con = None
+            self._ctx = None
+            self._scn = None
+            _LIVE.discard(self)
 
     def __del__(self) -> None:  # pragma: no cover - best effort
-        with contextlib.suppress(Exception):
+        # not contextlib.suppress: at interpreter exit module globals may already be None
+        try:  # noqa: SIM105
             self.close()
+        except Exception:
+            pass

@@ -170,7 +170,7 @@ def test_a_second_pass_waits_for_the_deferred_steps_then_writes_the_table(tmp_pa
     )
 
     def driver(argv):
-        args = common.arg_parser("table3", "").parse_args(argv)
+        args = common.parse_args("table3", "", argv)
         cfg, runner, seeds = common.setup("table3", args)
         first = runner.step("misc", "busy", sys.executable, ["-c", WRITE], "--out")
         second = runner.step("misc", "reader", sys.executable, ["-c", COPY, f"--src={first}"], "--out")

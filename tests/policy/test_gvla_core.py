@@ -46,9 +46,13 @@ def _tiny_spec(policy):
     return TinySpec.from_config(policy.config)
 
 
+#: GVLA's speed-ups off: LeRobot's exact computation (lerobot_gvla.speedups)
+EXACT = {"trim_language_padding": False, "attention_implementation": "eager"}
+
+
 @pytest.mark.parametrize("backbone", ["pi05", "pi0"])
 def test_parity_with_lerobot_when_gripper_components_are_off(backbone, monkeypatch):
-    gvla = make_policy(backbone=backbone, gripper_tokenizer="none")
+    gvla = make_policy(backbone=backbone, gripper_tokenizer="none", **EXACT)
     ref = lerobot_policy(gvla, monkeypatch)
     module, _, core_name = LEROBOT[backbone]
     assert type(ref.model).__name__ == core_name and type(ref.model).__module__ == module.__name__

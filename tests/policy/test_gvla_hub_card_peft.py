@@ -109,10 +109,9 @@ def test_model_card_names_base_model_vocabulary_cameras_and_commands(tmp_path):
     policy.config.pretrained_backbone = "lerobot/pi05_base"  # as the run that started from it records
     card = str(gvla_model_card(policy, "someone/my_miga", dataset_meta=ds.meta, checkpoint="someone/my_gvla"))
     meta = yaml.safe_load(card.split("---")[1])
-    assert meta["base_model"] == "lerobot/pi05_base" and meta["datasets"] in (
-        "someone/my_miga",
-        ["someone/my_miga"],
-    )
+    # the dataset the policy was built with (recorded in its config), then the push's
+    assert meta["base_model"] == "lerobot/pi05_base"
+    assert meta["datasets"] == ["test/miga_tiny", "someone/my_miga"]
     assert "gvla" in meta["tags"] and meta["library_name"] == "lerobot"
     assert "Fine-tuned from:** [lerobot/pi05_base]" in card
     section = card.split("## GVLA")[1]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import pytest
@@ -13,6 +14,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def _task_table():
     spec = importlib.util.spec_from_file_location("task_table", ROOT / "scripts" / "task_table.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # a dataclass (the script's flags) resolves its module by name
     spec.loader.exec_module(module)
     return module
 

@@ -1,6 +1,7 @@
 """``python -m lerobot_gvla.benchmark.report``: the main job's ``report.md`` from its runs' outputs.
 
-    python -m lerobot_gvla.benchmark.report --out outputs/main --runs gvla baseline
+    python -m lerobot_gvla.benchmark.report --out=outputs/main --runs=gvla,baseline \
+        --note="tiny GVLA vs its backbone" --note="20 episodes per cell"
 
 For each run it reads ``<out>/eval_<run>/benchmark.json`` (miga-benchmark's roll-up) and, when
 present, ``<out>/analysis_<run>/analysis.json`` (gvla-analyze), and writes ``<out>/report.md``: one
@@ -10,13 +11,19 @@ PE and CAPD, then links to the plots.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from miga_envs.cli import Names, parse
+
 from .rollup import _cell_md
+
+PROG = "python -m lerobot_gvla.benchmark.report"
 
 
 def _load(path: Path) -> dict[str, Any] | None:
@@ -67,13 +74,37 @@ def _pngs(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.glob("*.png")) if folder.is_dir() else []
 
 
+@dataclass
+class ReportConfig:
+    """The flags of the main job's report."""
+
+    # the main job's output folder (holds eval_<run>/ and analysis_<run>/; report.md goes here)
+    out: str = ""
+    # run names, e.g. gvla,baseline (also: --runs gvla baseline)
+    runs: Names | None = None
+    # a line to add under the title; repeat the flag for several lines
+    note: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not self.out:
+            raise ValueError("--out is required: the main job's output folder, e.g. --out=outputs/main")
+        if not self.runs:
+            raise ValueError("--runs is required: the run names, e.g. --runs=gvla,baseline")
+
+
+def parse_args(argv: Sequence[str] | None = None) -> ReportConfig:
+    """The report's command line as its config (exit code 2 with one line for a bad value)."""
+    return parse(ReportConfig, argv, prog=PROG, description=__doc__)
+
+
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", required=True, help="the main job's output folder")
-    ap.add_argument("--runs", nargs="+", required=True, help="run names (eval_<run>/, analysis_<run>/)")
-    ap.add_argument("--note", action="append", default=[], help="a line to add under the title")
-    args = ap.parse_args(argv)
+    args = parse_args(argv)
     out = Path(args.out)
+    if not out.is_dir():
+        print(
+            f"{PROG}: error: --out={args.out}: no such folder (the main job's output folder)", file=sys.stderr
+        )
+        raise SystemExit(2)
     text = build_report(out, args.runs, args.note)
     (out / "report.md").write_text(text)
     print(f"report: {out / 'report.md'}")

@@ -19,6 +19,8 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from lerobot_gvla.miga.atomic import atomic_write_text
+
 from .protocol import CATEGORY_COLUMNS, PROTOCOL_NAME, BenchmarkError, parse_cell_name
 
 #: two-sided 95 % normal quantile
@@ -180,38 +182,97 @@ def markdown(r: Mapping[str, Any], title: str = "MiGA benchmark") -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot(r: Mapping[str, Any], path: str | Path, title: str = "MiGA benchmark") -> Path:
-    """A grouped bar chart of Table 2: categories on x, one bar per gripper type, Wilson error bars."""
-    import matplotlib
+#: height (in % points) of the stub that makes a 0 % bar visible; its label says "0/n"
+ZERO_BAR_STUB = 2.5
 
-    matplotlib.use("Agg")
+
+def plot(r: Mapping[str, Any], path: str | Path, title: str = "MiGA benchmark") -> Path:
+    """Write :func:`benchmark_figure` of roll-up ``r`` as the PNG ``path``; returns ``path``."""
+    fig = benchmark_figure(r, title)  # selects the Agg backend before pyplot is imported here
     import matplotlib.pyplot as plt
 
-    rows = {k: v for k, v in r["table2"]["rows"].items() if k != "all"}
-    fig, ax = plt.subplots(figsize=(8, 3.6))
-    width = 0.8 / max(1, len(rows))
-    for i, (gtype, cols) in enumerate(rows.items()):
-        xs, ys, err = [], [], [[], []]
-        for j, cat in enumerate(CATEGORY_COLUMNS):
-            c = cols[cat]
-            if c is None:
-                continue
-            rate, (lo, hi) = 100 * c["success_rate"], c["ci95"]
-            xs.append(j + (i - (len(rows) - 1) / 2) * width)
-            ys.append(rate)
-            err[0].append(rate - 100 * lo)
-            err[1].append(100 * hi - rate)
-        ax.bar(xs, ys, width=width, yerr=err, capsize=3, label=gtype)
-    ax.set_xticks(range(len(CATEGORY_COLUMNS)), [c.capitalize() for c in CATEGORY_COLUMNS])
-    ax.set_ylim(0, 105)
-    ax.set_ylabel("success rate (%)")
-    ax.set_title(f"{title} (95 % Wilson intervals)")
-    ax.legend(fontsize=8, ncols=min(3, max(1, len(rows))))
-    fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def benchmark_figure(r: Mapping[str, Any], title: str = "MiGA benchmark"):
+    """A grouped bar chart of Table 2: categories on x, one bar per gripper type, Wilson error bars.
+
+    Each bar is labelled with its episodes (``successes/n``); a 0 % bar is drawn as a hatched stub
+    so that it is not mistaken for a missing one; a gripper type without episodes in a category
+    gets an ``n=0`` mark, a category without any episode a "no episodes" note.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    rows = {k: v for k, v in r["table2"]["rows"].items() if k != "all"}
+    fig, ax = plt.subplots(figsize=(9, 4.2), layout="constrained")
+    width = 0.8 / max(1, len(rows))
+    # the legend gets solid swatches (a type's first bar may be a hatched 0 % one) and one key
+    # for the hatching
+    handles, any_zero = [], False
+    for i, (gtype, cols) in enumerate(rows.items()):
+        color = f"C{i % 10}"
+        handles.append(Patch(facecolor=color, label=gtype))
+        xs, ys, err, labels = [], [], [[], []], []
+        for j, cat in enumerate(CATEGORY_COLUMNS):
+            x = j + (i - (len(rows) - 1) / 2) * width
+            c = cols[cat]
+            if c is None:
+                if r["category"].get(cat) is not None:  # others have episodes here, this type none
+                    ax.text(x, 1, "n=0", ha="center", va="bottom", fontsize=7, color="0.4", rotation=90)
+                continue
+            rate, (lo, hi) = 100 * c["success_rate"], c["ci95"]
+            xs.append(x)
+            ys.append(rate)
+            err[0].append(rate - 100 * lo)
+            err[1].append(100 * hi - rate)
+            labels.append((x, 100 * hi, f"{c['successes']}/{c['n']}"))
+        bars = ax.bar(xs, [max(y, ZERO_BAR_STUB) for y in ys], width=width, label=gtype, color=color)
+        for bar, y in zip(bars, ys, strict=True):
+            if y == 0:
+                bar.set(facecolor="white", edgecolor=color, hatch="////", linewidth=1.0)
+                any_zero = True
+        # the whiskers start at the true rate, not at a 0 % bar's stub
+        ax.errorbar(xs, ys, yerr=err, fmt="none", ecolor="black", capsize=3, linewidth=1.2)
+        for x, top, text in labels:
+            ax.annotate(
+                text,
+                (x, top),
+                xytext=(0, 4),
+                textcoords="offset points",
+                ha="center",
+                va="bottom",
+                fontsize=7,
+            )
+    for j, cat in enumerate(CATEGORY_COLUMNS):
+        if r["category"].get(cat) is None:
+            ax.text(j, 50, "no episodes", ha="center", va="center", fontsize=9, color="0.4", style="italic")
+    ticks = []
+    for cat in CATEGORY_COLUMNS:
+        total = r["category"].get(cat)
+        ticks.append(f"{cat.capitalize()}\n(n={total['n'] if total else 0})")
+    ax.set_xticks(range(len(CATEGORY_COLUMNS)), ticks)
+    ax.set_xlim(-0.5, len(CATEGORY_COLUMNS) - 0.5)
+    ax.set_ylim(0, 112)  # room for the labels above a 100 % interval
+    ax.set_yticks(range(0, 101, 20))
+    ax.set_xlabel(
+        "task category (n: episodes); bar labels: successes/episodes; whiskers: 95 % Wilson interval"
+    )
+    ax.set_ylabel("success rate (%)")
+    ax.set_title(f"{title}: success rate per gripper type")
+    if any_zero:
+        handles.append(Patch(facecolor="white", edgecolor="0.3", hatch="////", label="0 % (no success)"))
+    if handles:
+        fig.legend(
+            handles=handles, title="gripper type", fontsize=8, title_fontsize=8, loc="outside right upper"
+        )
+    return fig
 
 
 def write_rollup(eval_info_path: str | Path, title: str = "MiGA benchmark") -> dict[str, Any]:
@@ -233,7 +294,5 @@ def write_rollup(eval_info_path: str | Path, title: str = "MiGA benchmark") -> d
     (out / MD_NAME).write_text(markdown(r, title))
     plot(r, out / PNG_NAME, title)
     info[ROLLUP_KEY] = r
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(info, indent=2))
-    tmp.replace(path)
+    atomic_write_text(path, json.dumps(info, indent=2))
     return r

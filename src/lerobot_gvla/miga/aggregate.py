@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
+from lerobot_gvla.miga.atomic import atomic_write_text, follow_umask_tree
 from lerobot_gvla.miga.episodes import (
     atomic_write_table,
     data_files,
@@ -277,6 +278,7 @@ def aggregate_miga(
         )
         refresh_global_stats(staging, BOOKKEEPING_KEYS)
         write_miga_info(staging, merged)
+        follow_umask_tree(staging)  # LeRobot's video concatenation leaves 0600 files (temp file + move)
         if root.exists():
             raise MigaFormatError(f"output folder {root} appeared while merging; not overwriting it")
         os.rename(staging, root)
@@ -379,9 +381,7 @@ def remap_indices(
 
 
 def _atomic_write_json(path: Path, obj: Any) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(obj, indent=4))
-    os.replace(tmp, path)
+    atomic_write_text(path, json.dumps(obj, indent=4))
 
 
 def refresh_global_stats(root: Path, keys: Sequence[str]) -> None:

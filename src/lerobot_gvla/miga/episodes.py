@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from lerobot_gvla.miga.atomic import atomic_output
 from lerobot_gvla.miga.schema import EPISODE_COLUMNS, EPISODE_FIELD_TYPES, MigaFormatError
 
 EPISODES_GLOB = "meta/episodes/*/*.parquet"
@@ -53,20 +53,14 @@ def data_files(root: str | os.PathLike) -> list[Path]:
 
 
 def atomic_write_table(table: pa.Table, path: Path, *, one_row_group_per_episode: bool = False) -> None:
-    """Write ``table`` to ``path`` through a temporary file in the same folder."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".parquet.tmp")
-    os.close(fd)
-    try:
+    """Write ``table`` to ``path`` through a temporary file in the same folder (mode from the umask)."""
+    with atomic_output(path, suffix=".parquet.tmp") as tmp:
         if one_row_group_per_episode and "episode_index" in table.column_names and table.num_rows:
             from lerobot.datasets.io_utils import write_table_one_row_group_per_episode
 
-            write_table_one_row_group_per_episode(table, Path(tmp))
+            write_table_one_row_group_per_episode(table, tmp)
         else:
             pq.write_table(table, tmp, compression="snappy")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _drop_stale_schema_metadata(table: pa.Table) -> pa.Table:

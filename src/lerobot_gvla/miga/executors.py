@@ -37,11 +37,18 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 from datatrove.pipeline.base import PipelineStep
 
-from lerobot_gvla.miga.generate import ShardJob, finish, logs_dir, write_shard
+from lerobot_gvla.miga.generate import (
+    ShardJob,
+    finish,
+    logs_dir,
+    progress_path,
+    read_progress,
+    write_shard,
+)
 from lerobot_gvla.miga.schema import MigaFormatError
 
 EXECUTORS = ("local", "slurm", "ray")
@@ -266,6 +273,140 @@ class MergeShards(PipelineStep):
             )
 
 
+#: environment variable: seconds between two progress lines when stderr is not a terminal
+PROGRESS_INTERVAL_ENV = "MIGA_PROGRESS_INTERVAL_S"
+#: default seconds between progress lines in a log file (a terminal gets one line redrawn instead)
+DEFAULT_PROGRESS_INTERVAL_S = 30.0
+#: seconds between two redraws of the progress line on a terminal, and between two polls
+TTY_REFRESH_S = 1.0
+
+
+def progress_interval() -> float:
+    """Seconds between progress lines off a terminal: ``MIGA_PROGRESS_INTERVAL_S`` or the default."""
+    raw = os.environ.get(PROGRESS_INTERVAL_ENV)
+    if not raw:
+        return DEFAULT_PROGRESS_INTERVAL_S
+    try:
+        value = float(raw)
+    except ValueError:
+        value = -1.0
+    if not value > 0:
+        raise MigaFormatError(f"{PROGRESS_INTERVAL_ENV}={raw!r} must be a positive number of seconds")
+    return value
+
+
+def _clock(seconds: float) -> str:
+    s = round(seconds)
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+def format_progress(
+    done: int, planned: int, elapsed: float, rate: float | None, *, final: bool = False
+) -> str:
+    """One progress line: ``done`` of ``planned`` episodes after ``elapsed`` seconds.
+
+    ``rate``: episodes per second of this run (``None`` before its first episode); the ETA is
+    the remaining episodes at that rate.
+    """
+    pct = 100.0 * done / planned if planned else 100.0
+    line = f"miga-generate: {done}/{planned} episodes ({pct:.0f} %)"
+    if final:
+        return f"{line} in {_clock(elapsed)}" + (f", {rate:.2f} episodes/s" if rate else "")
+    if not rate:
+        return f"{line}, {_clock(elapsed)} elapsed, ETA after the first episode"
+    eta = max(planned - done, 0) / rate
+    return f"{line}, {rate:.2f} episodes/s, {_clock(elapsed)} elapsed, ETA {_clock(eta)}"
+
+
+class ProgressMonitor(threading.Thread):
+    """Episode progress of the shard tasks, from the files the shards write (``write_progress``).
+
+    Polls ``<parts>/progress/shard-*.json`` of the ranks being run every :data:`TTY_REFRESH_S`,
+    so it follows worker processes, this process (``--num_workers=0``) and Ray tasks alike (the
+    latter where the work folder is shared). On a terminal one line is redrawn in place; otherwise
+    (a log file, a pipe) a new line is printed every :func:`progress_interval` seconds, so logs
+    stay readable. :meth:`stop` prints the final line.
+
+    The rate counts this run's episodes only (not those kept from an interrupted run) and, once
+    a second episode is in, starts at the first one: worker start-up (imports, simulator) does
+    not make the ETA of a long run pessimistic.
+    """
+
+    def __init__(
+        self,
+        parts_dir: str | os.PathLike,
+        todo: list[int],
+        planned: int,
+        kept: int,
+        stream: TextIO | None = None,
+        interval: float | None = None,
+    ) -> None:
+        super().__init__(name="miga-progress", daemon=True)
+        self.parts_dir, self.todo, self.planned, self.kept = parts_dir, list(todo), planned, kept
+        self.stream = stream if stream is not None else sys.stderr
+        try:
+            self.tty = bool(self.stream.isatty())
+        except (AttributeError, ValueError):
+            self.tty = False
+        self.interval = TTY_REFRESH_S if self.tty else (interval or progress_interval())
+        self._halt = threading.Event()
+        self._t0 = time.monotonic()
+        self._first: tuple[float, int] | None = None  # (time, new episodes) when the first was seen
+        self._lock = threading.Lock()
+
+    def done(self) -> int:
+        """Episodes written so far: kept from earlier runs plus what the shards reported."""
+        return self.kept + sum(read_progress(self.parts_dir, i) for i in self.todo)
+
+    def _rate(self, new: int, now: float) -> float | None:
+        if new <= 0:
+            return None
+        if self._first is None:
+            self._first = (now, new)
+        t1, n1 = self._first
+        if new > n1 and now > t1:
+            return (new - n1) / (now - t1)
+        return new / (now - self._t0) if now > self._t0 else None
+
+    def _emit(self, line: str, *, last: bool = False) -> None:
+        with self._lock:
+            try:
+                if self.tty:
+                    # drawn over the current line, the cursor then back at its start: the next
+                    # redraw replaces it, and a log line of the executor (datatrove's are longer)
+                    # overwrites it instead of being appended to it; a newline only at the end
+                    self.stream.write("\x1b[K" + line + ("\n" if last else "\r"))
+                else:
+                    self.stream.write(line + "\n")
+                self.stream.flush()
+            except (OSError, ValueError):  # a closed stream must not fail the generation
+                pass
+
+    def _line(self, *, final: bool = False, done: int | None = None) -> str:
+        now = time.monotonic()
+        done = self.done() if done is None else done
+        rate = self._rate(done - self.kept, now)
+        if final and done > self.kept:  # the whole run's rate, start-up included
+            rate = (done - self.kept) / max(now - self._t0, 1e-9)
+        return format_progress(done, self.planned, now - self._t0, rate, final=final)
+
+    def run(self) -> None:
+        self._emit(self._line())
+        last = time.monotonic()
+        while not self._halt.wait(min(TTY_REFRESH_S, self.interval)):
+            line = self._line()  # every poll: the rate's start is the first episode seen
+            if self.tty or time.monotonic() - last >= self.interval - 1e-3:
+                self._emit(line)
+                last = time.monotonic()
+
+    def stop(self, done: int | None = None) -> None:
+        """Stop polling and print the final line (``done``: the exact count, when known)."""
+        self._halt.set()
+        if self.is_alive():
+            self.join()
+        self._emit(self._line(final=True, done=done), last=True)
+
+
 def results_path(parts_dir: str | os.PathLike, rank: int) -> Path:
     """Per-shard counts and timings (episodes, frames, wall and CPU seconds of the task)."""
     return Path(parts_dir) / "results" / f"shard-{rank:05d}.json"
@@ -400,10 +541,9 @@ def run_stages(
 
     Returns the run's summary: ``status`` (``generated``, or ``submitted`` for Slurm), episodes
     written now and kept from earlier runs, and the tasks' wall and CPU seconds.
-    ``progress`` is accepted for the callers of the former worker pool; datatrove reports each
-    task's progress in its log lines and in ``logs/``.
+    ``progress``: episodes written / planned with a rate and an ETA on stderr while the shard
+    tasks run (:class:`ProgressMonitor`; not for Slurm, whose jobs run after this call returns).
     """
-    del progress
     from datatrove.executor import LocalPipelineExecutor
 
     gen_logs = logs_dir(job.parts_dir, "generate")
@@ -439,8 +579,17 @@ def run_stages(
             "launch_script": str(gen_logs / "launch_script.slurm"),
             "logs": str(gen_logs),
         }
+    for i in todo:  # what an interrupted run reported is redone from 0: not counted as done
+        progress_path(job.parts_dir, i).unlink(missing_ok=True)
+    monitor = ProgressMonitor(job.parts_dir, todo, sum(episodes.values()), kept) if progress else None
     t0 = time.time()
-    _run_watched(gen, opts, gen_logs)
+    if monitor is not None:
+        monitor.start()
+    try:
+        _run_watched(gen, opts, gen_logs)
+    finally:
+        if monitor is not None:
+            monitor.stop()
     gen_seconds = time.time() - t0
     left = gen.get_incomplete_ranks(ranks)
     if left:
@@ -449,6 +598,8 @@ def run_stages(
             f"re-run the same command to resume"
         )
     results = [json.loads(results_path(job.parts_dir, i).read_text()) for i in todo]
+    if progress:
+        print(f"miga-generate: merging {len(ranks)} shards into {root}", file=sys.stderr, flush=True)
     LocalPipelineExecutor(
         [merge_step], tasks=1, workers=1, logging_dir=str(merge_logs), skip_completed=False
     ).run()

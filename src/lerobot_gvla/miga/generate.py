@@ -222,6 +222,32 @@ def _shard_complete(path: Path) -> bool:
     return (path / "meta" / "miga.json").is_file()
 
 
+def progress_path(parts_dir: str | os.PathLike, index: int) -> Path:
+    """Where shard ``index`` reports the episodes it has written so far (``{"done", "planned"}``)."""
+    return Path(parts_dir) / "progress" / f"shard-{index:05d}.json"
+
+
+def write_progress(parts_dir: str | os.PathLike, index: int, done: int, planned: int) -> None:
+    """Record that shard ``index`` has written ``done`` of its ``planned`` episodes.
+
+    A file per shard, replaced atomically: the driver (:mod:`lerobot_gvla.miga.executors`) sums
+    them for its progress lines, whichever process or machine runs the shard (on a shared folder).
+    """
+    from lerobot_gvla.miga.atomic import atomic_write_text
+
+    path = progress_path(parts_dir, index)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, json.dumps({"done": int(done), "planned": int(planned)}))
+
+
+def read_progress(parts_dir: str | os.PathLike, index: int) -> int:
+    """Episodes shard ``index`` reported as written (0 when it has not reported yet)."""
+    try:
+        return int(json.loads(progress_path(parts_dir, index).read_text())["done"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0
+
+
 # --- shard side (an executor task) ---------------------------------------------------------------
 #: per-process cache: one episode source (and its simulator) serves every shard a worker runs
 _SOURCES: dict[str, Any] = {}
@@ -322,9 +348,12 @@ def write_shard(job: ShardJob, index: int) -> dict[str, Any]:
     parts = job.shard(index)
     final = shard_dir(job.parts_dir, index)
     tmp = final.with_name(f"{final.name}.tmp")
+    planned = sum(p.stop - p.start for p in parts)
     if _shard_complete(final):
         logger.info("%s is already complete: kept", final)
+        write_progress(job.parts_dir, index, planned, planned)
         return {"shard": index, "episodes": 0, "frames": 0, "seconds": 0.0, "cpu_seconds": 0.0}
+    write_progress(job.parts_dir, index, 0, planned)  # a redone shard starts again from 0
     shutil.rmtree(final, ignore_errors=True)
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.parent.mkdir(parents=True, exist_ok=True)
@@ -366,6 +395,7 @@ def write_shard(job: ShardJob, index: int) -> dict[str, Any]:
                 frames += n[0]
                 n_fail += n[1]
                 episodes += 1
+                write_progress(job.parts_dir, index, episodes, planned)
         writer.commit(provenance={"shard": {"index": index, "parts": [p.id for p in parts]}})
     except BaseException:
         writer.abort()
@@ -486,7 +516,7 @@ def finish(
     if not keep_parts:
         # the data and the completion records go; the executors' logs stay for the driver to remove
         # (a Slurm merge job is still writing its own log there)
-        for name in ("shards", "results", "logs/generate", PLAN_FILE):
+        for name in ("shards", "results", "progress", "logs/generate", PLAN_FILE):
             path = parts_dir / name
             if path.is_dir():
                 shutil.rmtree(path, ignore_errors=True)
@@ -512,13 +542,16 @@ def generate(
     ``executor`` defaults to the local one with ``num_workers`` processes (``0`` or ``1``: in this
     process) and ``mp_start_method``. With Slurm the shard tasks and the final merge are submitted
     as jobs and the summary says so (``status: submitted``); the other executors return when
-    ``root`` is merged (and, with ``validate``, validated). ``progress`` is accepted for callers of
-    the former worker pool: datatrove reports the tasks' progress in its own log lines.
+    ``root`` is merged (and, with ``validate``, validated). ``progress``: episode progress on
+    stderr while the shards run (episodes written / planned, rate, ETA; see
+    :class:`lerobot_gvla.miga.executors.ProgressMonitor`).
     """
-    from lerobot_gvla.miga.executors import ExecutorOptions, run_stages
+    from lerobot_gvla.miga.executors import ExecutorOptions, progress_interval, run_stages
 
     root = Path(root)
     opts = executor or ExecutorOptions(num_workers=num_workers, start_method=mp_start_method)
+    if progress:
+        progress_interval()  # a bad MIGA_PROGRESS_INTERVAL_S fails here, before any work
     check_plan(plan)
     opts.check(shard_index=plan.shard_index)
     source = make_source(plan.source, **plan.source_options)

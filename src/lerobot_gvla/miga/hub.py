@@ -65,15 +65,32 @@ def _md_table(header: list[str], rows: list[list[Any]]) -> str:
     return "\n".join(lines)
 
 
-def composition_markdown(c: dict[str, Any]) -> str:
-    """The composition of a MiGA dataset (``miga.info.composition``) as Markdown for a dataset card."""
+#: the distribution that brings the gvla policy and the MiGA tools (pyproject's name) and its plugin module
+PLUGIN = "lerobot_policy_gvla"
+
+
+def composition_markdown(c: dict[str, Any], repo_id: str | None = None) -> str:
+    """The composition of a MiGA dataset (``miga.info.composition``) as Markdown for a dataset card.
+
+    ``repo_id``: the dataset's hub id, used in the commands the card shows (a placeholder when None).
+    """
     fails = 100 * c["failures"] / max(c["episodes"], 1)
     tasks = c["tasks"]
     header, rows = gripper_task_rows(c, total_label="**total**")
+    repo = repo_id or "<this dataset's repo id>"
     parts = [
         "A multi-gripper (MiGA) dataset: every episode names its gripper (platform, type, instance) in "
-        "`observation.gripper.*` and in `meta/miga.json`; train it with the `gvla` policy "
-        "(`lerobot-train --policy.type=gvla --dataset.repo_id=<this repo>`).",
+        "`observation.gripper.*` and in `meta/miga.json`. It loads as a plain LeRobotDataset "
+        f'(`LeRobotDataset("{repo}")`, no extra package); to train the gripper-aware `gvla` policy on it, '
+        f"install the LeRobot plugin `{PLUGIN}`:",
+        "",
+        "```bash",
+        f"pip install {PLUGIN}",
+        f"lerobot-train --policy.type=gvla --dataset.repo_id={repo}",
+        "```",
+        "",
+        f"LeRobot's commands find the plugin by themselves; from Python, `import {PLUGIN}` first (it "
+        "registers the `gvla` policy and the `miga` env with LeRobot).",
         "",
         f"**{c['episodes']} episodes**, {c['frames']} frames at {c['fps']} fps "
         f"({c['duration_s'] / 60:.1f} min), **{len(c['per_gripper'])} grippers x {len(tasks)} tasks**; "
@@ -189,7 +206,7 @@ def push_dataset(
             push_videos=push_videos,
             private=private,
             upload_large_folder=upload_large_folder,
-            dataset_description=composition_markdown(c),
+            dataset_description=composition_markdown(c, repo_id),
             **card_kwargs,
         )
     finally:

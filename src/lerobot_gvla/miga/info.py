@@ -151,16 +151,26 @@ def gripper_task_rows(c: dict[str, Any], total_label: str = "total") -> tuple[li
 def plot_composition(c: dict[str, Any], path: str | os.PathLike) -> Path:
     """A PNG of the composition: episodes per gripper x task (a heatmap with counts) and each
     gripper's failure share. Returns ``path``; its folder must exist."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     path = Path(path)
     if path.suffix.lower() != ".png":
         raise ValueError(f"--plot={path}: the plot is a PNG file, name it <something>.png")
     if not path.parent.is_dir():
         raise FileNotFoundError(f"--plot={path}: folder {path.parent} does not exist")
+    fig = composition_figure(c)  # selects the Agg backend before pyplot is imported here
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def composition_figure(c: dict[str, Any]):
+    """The matplotlib figure of :func:`plot_composition` (Agg backend; the caller closes it)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     tasks = c["tasks"]
     grippers = sorted(c["per_gripper"], key=lambda g: (c["per_gripper"][g].get("type") or "", g))
     counts = np.array([[c["cells"].get((g, t), 0) for t in tasks] for g in grippers], dtype=float)
@@ -168,14 +178,23 @@ def plot_composition(c: dict[str, Any], path: str | os.PathLike) -> Path:
         100 * c["per_gripper"][g]["failures"] / max(c["per_gripper"][g]["episodes"], 1) for g in grippers
     ]
     labels = [f"{g} ({c['per_gripper'][g].get('type')})" for g in grippers]
-    height = 1.2 + 0.45 * max(len(grippers), 1)
+    height = 2.2 + 0.45 * max(len(grippers), 1)
+    # constrained layout places titles, tick labels and the colour bar without overlaps; the
+    # dataset totals go in the figure's title, so the two panel titles stay short
     fig, (ax, bx) = plt.subplots(
         1,
         2,
-        figsize=(3 + 0.9 * max(len(tasks), 1) + 3, height),
+        figsize=(4 + 0.9 * max(len(tasks), 1) + 3, height),
         gridspec_kw={"width_ratios": [max(len(tasks), 1), 2]},
+        layout="constrained",
     )
-    im = ax.imshow(counts if counts.size else np.zeros((1, 1)), cmap="Blues", aspect="auto")
+    fig.suptitle(
+        f"{c['episodes']} episodes, {c['frames']} frames, "
+        f"{c['failures']} failure{'' if c['failures'] == 1 else 's'} "
+        f"({100 * c['failures'] / max(c['episodes'], 1):.1f} %)"
+    )
+    shown = counts if counts.size else np.zeros((1, 1))
+    im = ax.imshow(shown, cmap="Blues", aspect="auto", vmin=0, vmax=max(float(shown.max()), 1.0))
     ax.set_xticks(range(len(tasks)), tasks, rotation=30, ha="right")
     ax.set_yticks(range(len(grippers)), labels)
     for i in range(len(grippers)):
@@ -184,15 +203,25 @@ def plot_composition(c: dict[str, Any], path: str | os.PathLike) -> Path:
             ax.text(
                 j, i, str(v), ha="center", va="center", color="white" if v > counts.max() / 2 else "black"
             )
-    ax.set_title(f"episodes per gripper x task ({c['episodes']} episodes, {c['frames']} frames)")
-    fig.colorbar(im, ax=ax, fraction=0.04)
+    ax.set_xlabel("task")
+    ax.set_title("episodes per gripper x task")
+    cbar = fig.colorbar(im, ax=ax, fraction=0.04)
+    cbar.set_label("episodes")
+    cbar.ax.yaxis.get_major_locator().set_params(integer=True)
     bx.barh(range(len(grippers)), fails, color="tab:red")
+    for i, g in enumerate(grippers):  # the counts behind each share; a 0 % bar still gets its label
+        pg = c["per_gripper"][g]
+        bx.annotate(
+            f"{pg['failures']}/{pg['episodes']}",
+            (fails[i], i),
+            xytext=(3, 0),
+            textcoords="offset points",
+            va="center",
+            fontsize=8,
+        )
     bx.set_yticks(range(len(grippers)), [""] * len(grippers))
-    bx.invert_yaxis()
+    bx.set_ylim(len(grippers) - 0.5, -0.5)  # the heatmap's row order
     bx.set_xlim(0, max(100.0, *fails) if fails else 100.0)
     bx.set_xlabel("failures (%)")
-    bx.set_title(f"failures {c['failures']} ({100 * c['failures'] / max(c['episodes'], 1):.1f} %)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    bx.set_title("failure share per gripper")
+    return fig

@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from lerobot_gvla.miga.atomic import atomic_write_text
 from lerobot_gvla.miga.schema import (
     ACTION_LAYOUT,
     EPISODE_COLUMNS,
@@ -333,15 +333,10 @@ def read_miga_info(root: str | os.PathLike) -> MigaInfo:
 
 
 def write_miga_info(root: str | os.PathLike, info: MigaInfo) -> Path:
-    """Write ``meta/miga.json`` atomically (temporary file + rename)."""
+    """Write ``meta/miga.json`` atomically (temporary file + rename; mode from the umask)."""
     path = Path(root) / MIGA_INFO_PATH
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".miga.json.")
-    with os.fdopen(fd, "w") as f:
-        json.dump(info.to_dict(), f, indent=2)
-        f.write("\n")
-    os.replace(tmp, path)
-    return path
+    return atomic_write_text(path, json.dumps(info.to_dict(), indent=2) + "\n")
 
 
 @dataclass(frozen=True)

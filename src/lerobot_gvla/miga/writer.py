@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from lerobot_gvla.miga.atomic import follow_umask_tree
 from lerobot_gvla.miga.metadata import MigaInfo, write_miga_info
 from lerobot_gvla.miga.schema import (
     ACTION_KEY,
@@ -789,6 +790,10 @@ class MigaDatasetWriter:
             if provenance:
                 self.info.provenance.update(provenance)
             write_miga_info(self._staging, self.info)
+            # LeRobot concatenates each episode's video into the file of its chunk through a
+            # NamedTemporaryFile (mode 0600) that it then moves into place: every file of the
+            # dataset gets the umask's mode, as LeRobot's other files (and a group folder) expect
+            follow_umask_tree(self._staging)
             if self.root.exists():
                 raise MigaFormatError(
                     f"dataset folder {self.root} appeared while writing; not overwriting it"
