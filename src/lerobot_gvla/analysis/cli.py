@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import draccus
+from miga_envs.cli import parse as parse_flags
 
 from .settings import AnalysisSettings, settings_of
 
@@ -105,7 +105,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(
         level=os.environ.get("GVLA_LOG_LEVEL", "WARNING"), format="%(levelname)s %(name)s: %(message)s"
     )
-    cfg = draccus.parse(AnalyzeConfig, args=list(sys.argv[1:] if argv is None else argv), prog="gvla-analyze")
+    cfg = parse_flags(AnalyzeConfig, argv, prog="gvla-analyze")  # a bad value: one line, exit 2
     try:
         result = analyze(cfg)
     except (AnalysisError, TaxonomyError, FileNotFoundError) as err:

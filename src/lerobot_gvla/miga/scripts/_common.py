@@ -10,9 +10,8 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import TypeVar
 
-import draccus
-
 from lerobot_gvla.miga.schema import MigaFormatError
+from miga_envs.cli import parse as parse_flags
 
 T = TypeVar("T")
 
@@ -78,7 +77,8 @@ def run[T](
         level=os.environ.get("MIGA_LOG_LEVEL", "WARNING"), format="%(levelname)s %(name)s: %(message)s"
     )
     quiet_codecs()
-    cfg = draccus.parse(config_class, args=list(sys.argv[1:] if argv is None else argv), prog=prog)
+    # one line and exit 2 for a value the config cannot take (the project's CLI convention)
+    cfg = parse_flags(config_class, argv, prog=prog)
     try:
         try:
             default_taxonomy()  # a bad MIGA_TAXONOMY_PATH is unusable input for every tool
