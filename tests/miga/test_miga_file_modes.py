@@ -16,7 +16,13 @@ import pyarrow.parquet as pq
 import pytest
 from miga_testlib import make_plain_dataset, synthetic_plan
 
-from lerobot_gvla.miga.atomic import atomic_output, atomic_write_text, current_umask, follow_umask
+from lerobot_gvla.miga.atomic import (
+    atomic_output,
+    atomic_write_text,
+    current_umask,
+    follow_umask,
+    follow_umask_tree,
+)
 from lerobot_gvla.miga.episodes import episode_files
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "policy"))  # gvla_helpers: a tiny policy
@@ -66,6 +72,19 @@ def test_atomic_writes_follow_the_umask_and_keep_the_old_file_on_error(tmp_path,
     link.symlink_to(other)
     assert follow_umask([other, link, tmp_path / "missing"]) == 1
     assert stat.S_IMODE(other.stat().st_mode) == 0o640
+    # a tree: its own files change, those of a folder linked into it (another dataset's) do not
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "v.mp4").write_bytes(b"v")
+    (elsewhere / "v.mp4").chmod(0o600)
+    tree = tmp_path / "tree" / "videos"
+    tree.mkdir(parents=True)
+    (tree / "own.mp4").write_bytes(b"o")
+    (tree / "own.mp4").chmod(0o600)
+    (tree / "linked").symlink_to(elsewhere, target_is_directory=True)
+    assert follow_umask_tree(tmp_path / "tree") == 1
+    assert stat.S_IMODE((tree / "own.mp4").stat().st_mode) == 0o640
+    assert stat.S_IMODE((elsewhere / "v.mp4").stat().st_mode) == 0o600
 
 
 def test_generated_dataset_files_follow_umask_022(tmp_path, umask):

@@ -64,9 +64,15 @@ def follow_umask(paths: Iterable[str | os.PathLike]) -> int:
     return changed
 
 
-def follow_umask_tree(root: str | os.PathLike, pattern: str = "**/*") -> int:
-    """:func:`follow_umask` over the files under ``root`` matching ``pattern`` (default: all)."""
-    return follow_umask(Path(root).glob(pattern))
+def follow_umask_tree(root: str | os.PathLike) -> int:
+    """:func:`follow_umask` over every file under ``root``.
+
+    Symbolic links to folders are not followed: files of another dataset linked in (a staged
+    source's videos) are never touched.
+    """
+    return follow_umask(
+        os.path.join(folder, name) for folder, _, names in os.walk(root, followlinks=False) for name in names
+    )
 
 
 @contextlib.contextmanager
