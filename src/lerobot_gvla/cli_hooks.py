@@ -19,10 +19,11 @@ their arguments), by :func:`install`:
   is not a folder to the Hub client, so ``--policy.path=outputs/nope`` ends in "Repo id must be in
   the form ..." or a long network traceback. ``PreTrainedConfig.from_pretrained`` (which every
   LeRobot command uses to resolve ``--policy.path``, from the command line or a config file) and
-  LeRobot's reading of ``--config_path`` are wrapped: a value that looks local
-  (:func:`looks_local`) and is not a checkpoint folder raises :class:`CheckpointPathError`,
-  printed as ``error: --policy.path=outputs/nope: no such checkpoint folder (valid: ...)``. A hub id
-  (``user/repo``) goes to the Hub code as before.
+  LeRobot's reading of ``--config_path`` are wrapped: a value that is surely local
+  (:func:`surely_local`) and is not a checkpoint folder raises :class:`CheckpointPathError` before
+  the Hub is asked, printed as ``error: --policy.path=outputs/nope: no such checkpoint folder
+  (valid: ...)``. A hub id (``user/repo``) goes to the Hub code as before; one that may also be a
+  local folder (:func:`looks_local`: ``./user`` exists) gets the same line if the Hub refuses it.
 * **The ``miga`` env's help starts with its own description.** draccus heads a config group with
   the comment above the field that holds it (for lerobot-eval's ``env`` field, a comment LeRobot
   wrote about the policy path); for the project's config classes the group is headed with the first
@@ -76,16 +77,18 @@ class CheckpointPathError(FileNotFoundError):
     """
 
 
-def looks_local(value: str) -> bool:
-    """Whether ``value`` names a local path rather than a hub id ``user/repo``.
+def surely_local(value: str) -> bool:
+    """Whether ``value`` cannot be a hub id: it starts with ``.``, ``/``, ``~`` or ``outputs``, or
+    has more than one ``/``."""
+    return value.startswith((".", "/", "~", "outputs")) or value.count("/") > 1
 
-    Local: it starts with ``.``, ``/``, ``~`` or ``outputs``, has more than one ``/``, or its
-    parent folder exists here (a bare name: the current folder; ``user/repo`` where ``./user``
-    exists).
-    """
-    if value.startswith((".", "/", "~", "outputs")) or value.count("/") > 1:
-        return True
-    return Path(value).parent.is_dir()
+
+def looks_local(value: str) -> bool:
+    """Whether ``value`` names a local path rather than a hub id ``user/repo``: :func:`surely_local`,
+    or its parent folder exists here (a bare name: the current folder; ``user/repo`` where
+    ``./user`` exists). Only the first kind is refused before the Hub is asked: ``lerobot/pi05_base``
+    run from a folder that holds a ``lerobot/`` checkout is a hub id."""
+    return surely_local(value) or Path(value).parent.is_dir()
 
 
 def _subfolder_hint(path: Path) -> str:
@@ -96,8 +99,9 @@ def _subfolder_hint(path: Path) -> str:
 
 
 def check_checkpoint_path(flag: str, value: str | os.PathLike[str]) -> None:
-    """Raise :class:`CheckpointPathError` if ``value`` (given as ``flag``) looks local but is no
-    checkpoint folder (none holding ``config.json``); a hub id is left to the Hub code."""
+    """Raise :class:`CheckpointPathError` if ``value`` (given as ``flag``) is a folder without
+    ``config.json``, or is :func:`surely_local` but no folder; anything else is left to the Hub
+    code."""
     text = str(value)
     path = Path(text)
     if path.is_dir():
@@ -107,7 +111,7 @@ def check_checkpoint_path(flag: str, value: str | os.PathLike[str]) -> None:
                 f"({CHECKPOINT_VALID})"
             )
         return
-    if not looks_local(text):
+    if not surely_local(text):
         return
     if path.exists():
         reason = "a file, not a checkpoint folder"
@@ -131,7 +135,7 @@ def check_config_path(value: str | os.PathLike[str]) -> None:
                 f"({CONFIG_PATH_VALID})"
             )
         return
-    if looks_local(text) or path.suffix.lower() in (".json", ".yaml", ".yml"):
+    if surely_local(text) or path.suffix.lower() in (".json", ".yaml", ".yml"):
         raise CheckpointPathError(
             f"--config_path={text}: no such config file or folder ({CONFIG_PATH_VALID})"
         )
@@ -158,8 +162,19 @@ def _wrap_policy_from_pretrained() -> None:
     @functools.wraps(original)
     def from_pretrained(cls, pretrained_name_or_path, *args, **kwargs):
         text = str(pretrained_name_or_path)
-        check_checkpoint_path(_policy_path_flag(text), text)
-        return original(cls, pretrained_name_or_path, *args, **kwargs)
+        flag = _policy_path_flag(text)
+        check_checkpoint_path(flag, text)
+        if not looks_local(text) or Path(text).exists():
+            return original(cls, pretrained_name_or_path, *args, **kwargs)
+        from huggingface_hub.errors import HFValidationError
+
+        try:  # a hub id or a mistyped folder below an existing one: the Hub decides
+            return original(cls, pretrained_name_or_path, *args, **kwargs)
+        except (OSError, HFValidationError) as err:  # the Hub's answers (no such repo, offline, ...)
+            raise CheckpointPathError(
+                f"{flag}={text}: no such checkpoint folder, and the Hub did not provide it either "
+                f"({type(err).__name__}) ({CHECKPOINT_VALID})"
+            ) from None
 
     from_pretrained.gvla_hook = True  # type: ignore[attr-defined]
     PreTrainedConfig.from_pretrained = classmethod(from_pretrained)
@@ -189,8 +204,10 @@ def _wrap_group_description() -> None:
         return
 
     def description(self) -> str:
-        doc = self.dataclass.__doc__
-        if self.dataclass.__module__.split(".")[0] == "lerobot_gvla" and doc:
+        cls = self.dataclass
+        doc = cls.__doc__ or ""
+        # dataclasses give an undocumented class its signature as __doc__: not a description
+        if cls.__module__.split(".")[0] == "lerobot_gvla" and doc and not doc.startswith(f"{cls.__name__}("):
             return inspect.cleandoc(doc).split("\n\n")[0]
         return original.fget(self)
 

@@ -95,7 +95,8 @@ def _check_inherited_gl_in_child() -> None:
             "contexts could not be released)"
         )
     elif _rendered_backends - {"egl"}:
-        _inherited_gl = f"it had rendered with MUJOCO_GL={'/'.join(sorted(_rendered_backends - {'egl'}))}"
+        others = "/".join(sorted(_rendered_backends - {"egl"}))
+        _inherited_gl = f"its MUJOCO_GL={others} state cannot be released at a fork"
     else:
         _inherited_gl = None
 

@@ -17,8 +17,14 @@ from pathlib import Path
 import pytest
 from lerobot.configs import PreTrainedConfig
 
-from lerobot_gvla import cli_hooks, register  # noqa: F401  (installs the hooks, as LeRobot's plugin import does)
-from lerobot_gvla.cli_hooks import CHECKPOINT_VALID, CheckpointPathError, check_checkpoint_path, looks_local
+from lerobot_gvla import register  # noqa: F401  (installs the hooks, as LeRobot's plugin import does)
+from lerobot_gvla.cli_hooks import (
+    CHECKPOINT_VALID,
+    CheckpointPathError,
+    check_checkpoint_path,
+    looks_local,
+    surely_local,
+)
 
 BIN = Path(sys.executable).parent
 MISTYPED = "outputs/nope"
@@ -67,11 +73,12 @@ def test_mistyped_policy_path_is_one_line(refused, command):
 # --- the checks behind it -----------------------------------------------------------------------------
 def test_what_looks_local(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    for local in ("outputs/nope", "outputs", "./ckpt", "../ckpt", "/abs/ckpt", "~/ckpt", "a/b/c", "ckpt"):
-        assert looks_local(local), local
+    for local in ("outputs/nope", "outputs", "./ckpt", "../ckpt", "/abs/ckpt", "~/ckpt", "a/b/c"):
+        assert surely_local(local) and looks_local(local), local
+    assert looks_local("ckpt") and not surely_local("ckpt")  # a bare name: maybe a hub id
     assert not looks_local("user/repo")  # a hub id, while ./user does not exist
     (tmp_path / "user").mkdir()
-    assert looks_local("user/repo")  # ./user exists: a mistyped folder below it
+    assert looks_local("user/repo") and not surely_local("user/repo")  # either: the Hub is asked
 
 
 def test_folder_refusals_say_what_is_wrong(tmp_path):
@@ -107,6 +114,19 @@ def test_a_hub_id_still_reaches_the_hub_code(monkeypatch):
     with pytest.raises(Exception) as err:
         PreTrainedConfig.from_pretrained("someuser/somerepo")
     assert isinstance(err.value, huggingface_hub.errors.LocalEntryNotFoundError), repr(err.value)
+
+
+def test_a_folder_below_an_existing_one_is_tried_on_the_hub_then_refused(tmp_path, monkeypatch):
+    from huggingface_hub import constants
+
+    monkeypatch.setattr(constants, "HF_HUB_OFFLINE", True)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "user").mkdir()
+    for name in ("user/repo", "ckpt"):
+        with pytest.raises(
+            CheckpointPathError, match="no such checkpoint folder, and the Hub did not provide"
+        ):
+            PreTrainedConfig.from_pretrained(name)
 
 
 def test_config_path_refusals(tmp_path, monkeypatch):

@@ -382,8 +382,13 @@ def main() -> None:
     from lerobot.utils.import_utils import register_third_party_plugins
     from lerobot.utils.utils import init_logging
 
+    from lerobot_gvla import cli_hooks
+
     init_logging()
     register_third_party_plugins()
+    # the plugin import installs them too; installed here as well, so that a mistyped
+    # --policy.path is one line even if LeRobot's plugin discovery skipped this package
+    cli_hooks.install()
 
     def _main(cfg: BenchmarkPipelineConfig) -> None:
         if cfg.rollup:
