@@ -195,6 +195,15 @@ class MigaEnvConfig(EnvConfig):
     max_parallel_tasks: int = 1
     # true: skip gymnasium's passive env checker on every env; false: run it (slower)
     disable_env_checker: bool = True
+    # With --eval.use_async_envs=true: the forkserver that starts the worker processes imports the env
+    # code (torch, LeRobot, MuJoCo) once for the whole evaluation, instead of every worker of every
+    # cell importing it again; false: each worker imports it
+    preload_worker_modules: bool = True
+    # With --eval.use_async_envs=true (LeRobot's default): worker processes only for cells of at least
+    # this many envs (--eval.batch_size); a smaller batch runs in the evaluating process, which
+    # starts a cell in about a second instead of several seconds of worker start-up (2 envs, 2 CPUs:
+    # 8 cells in 19.5 s in-process, 53.5 s with preloaded workers). 1: workers for any batch above 1
+    async_min_envs: int = 4
 
     def __post_init__(self) -> None:
         if self.obs_type not in ("rgb", "rgbd", "state"):
@@ -205,6 +214,11 @@ class MigaEnvConfig(EnvConfig):
                 "(lerobot.envs.utils.preprocess_observation) keeps only the 'pixels' cameras, so depth "
                 "would silently reach no policy; use --env.obs_type=rgb (front and wrist cameras + state) "
                 "or --env.obs_type=state (MiGA datasets keep depth as observation.images.<camera>_depth)"
+            )
+        if self.async_min_envs < 1:
+            raise MigaEnvConfigError(
+                f"--env.async_min_envs={self.async_min_envs}: give 1 or more (1: worker processes for any "
+                "batch above 1)"
             )
         tax = default_taxonomy()
         for name in self.grippers:
@@ -340,7 +354,7 @@ class MigaEnvConfig(EnvConfig):
         in-process envs otherwise) and lerobot-eval closes them before the next cell. The spaces
         are read from one env per task, built and closed in this process.
         """
-        use_async = bool(use_async_envs and n_envs > 1)
+        use_async = bool(use_async_envs and n_envs > 1 and n_envs >= self.async_min_envs)
         vocab = self.gripper_vocabulary()
         spaces: dict[str, tuple] = {}
         out: dict[str, dict[int, gym.vector.VectorEnv]] = {}
@@ -355,7 +369,9 @@ class MigaEnvConfig(EnvConfig):
                 vocabulary=vocab,
                 disable_env_checker=self.disable_env_checker,
             )
-            vec = make_lazy_vector_env([factory] * n_envs, use_async, spaces.get(task["name"]))
+            vec = make_lazy_vector_env(
+                [factory] * n_envs, use_async, spaces.get(task["name"]), preload=self.preload_worker_modules
+            )
             spaces.setdefault(task["name"], (vec.observation_space, vec.action_space, vec.metadata))
             out[group] = {0: vec}
         return out

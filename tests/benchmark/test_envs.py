@@ -21,7 +21,11 @@ def _children() -> int:
 def test_task_all_env_set_starts_no_worker_until_used():
     p = get_preset("paper_sim")
     cfg = MigaEnvConfig(
-        task="all", platforms=list(p.platforms), grippers=p.resolved_grippers(), image_size=32
+        task="all",
+        platforms=list(p.platforms),
+        grippers=p.resolved_grippers(),
+        image_size=32,
+        async_min_envs=1,  # worker processes for this batch of 2
     )
     before = _children()
     envs = cfg.create_envs(n_envs=2, use_async_envs=True)

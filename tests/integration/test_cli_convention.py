@@ -141,6 +141,9 @@ TOOLS = {
         r"bench_train_throughput\.py", _file("bench/bench_train_throughput.py"), "ThroughputConfig"
     ),
     "gpu_check": Tool(r"gpu_check\.py", _file("bench/gpu_check.py"), "GPUCheckConfig"),
+    "bench_eval_startup": Tool(
+        r"bench_eval_startup\.py", _file("bench/bench_eval_startup.py"), "EvalStartupConfig"
+    ),
 }
 
 

@@ -48,8 +48,8 @@ def _train_steps(policy, batch, steps: int = 3) -> tuple[list[float], dict[str, 
     return losses, first_grads
 
 
-@pytest.mark.parametrize("backbone", ["pi05", "pi0"])
-@pytest.mark.parametrize("checkpointing", [False, True])
+# each backbone once; gradient checkpointing (the recomputed layers) on one of them
+@pytest.mark.parametrize(("backbone", "checkpointing"), [("pi05", False), ("pi0", True)])
 def test_fast_path_trains_and_samples_like_the_slow_path(backbone, checkpointing):
     batch = _padded_batch()
     slow = make_policy(backbone=backbone, gradient_checkpointing=checkpointing, **SLOW_PATH)

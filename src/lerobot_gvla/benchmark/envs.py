@@ -230,16 +230,44 @@ class LazySyncVectorEnv(_LazyAsyncVectorEnv):
         return self._env.render()
 
 
+#: What an async env worker imports to unpickle its factory and build a MiGA env (torch and LeRobot
+#: among them: seconds per worker). Imported once by the forkserver that forks every worker.
+WORKER_MODULES = ("lerobot.envs.utils", "lerobot_gvla.env_config", "miga_envs")
+
+
+def preload_worker_modules() -> bool:
+    """Have multiprocessing's forkserver import :data:`WORKER_MODULES` when it starts, so that each
+    worker of each cell inherits them instead of importing them again (LeRobot's lazy async vector
+    env starts its workers with ``forkserver``).
+
+    Returns False, changing nothing, when this process's forkserver already runs (its modules are
+    fixed then) or the platform has none.
+    """
+    import multiprocessing
+    from multiprocessing import forkserver
+
+    server = getattr(forkserver, "_forkserver", None)
+    if server is None or getattr(server, "_forkserver_pid", None) is not None:
+        return False
+    current = list(getattr(server, "_preload_modules", None) or ["__main__"])
+    multiprocessing.set_forkserver_preload(current + [m for m in WORKER_MODULES if m not in current])
+    return True
+
+
 def make_lazy_vector_env(
     env_fns: Sequence[Callable[[], gym.Env]],
     use_async: bool,
     spaces: tuple[gym.Space, gym.Space, dict] | None = None,
+    preload: bool = True,
 ) -> _LazyAsyncVectorEnv:
     """A lazy vector env over ``env_fns``: worker processes (``use_async``) or in-process envs.
 
     ``spaces`` = (observation space, action space, metadata) of one env; without it one env is
-    built (in this process) and closed to read them.
+    built (in this process) and closed to read them. ``preload``: the workers' forkserver imports
+    the env code once (:func:`preload_worker_modules`).
     """
+    if use_async and preload:
+        preload_worker_modules()
     cls = _LazyAsyncVectorEnv if use_async else LazySyncVectorEnv
     obs, act, meta = spaces if spaces is not None else (None, None, None)
     return cls(list(env_fns), obs, act, meta)
