@@ -39,9 +39,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_machine import console_tool, machine_line
 from miga_envs.cli import Names, parse
 
-BIN = Path(sys.executable).parent
 WORKERS = ["--eval.use_async_envs=true", "--env.async_min_envs=1"]
 SETTINGS: dict[str, list[str]] = {
     "workers, no preload": [*WORKERS, "--env.preload_worker_modules=false"],
@@ -84,10 +86,6 @@ class EvalStartupConfig:
             raise ValueError(f"--settings={unknown or '[]'}: valid settings are {', '.join(SETTINGS)}")
 
 
-def _tool(name: str) -> str:
-    return shutil.which(name, path=str(BIN)) or name
-
-
 def _run(cmd: list[str], what: str) -> str:
     env = dict(os.environ, HF_HUB_OFFLINE="1", WANDB_MODE="disabled")
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
@@ -100,7 +98,7 @@ def make_checkpoint(cfg: EvalStartupConfig, scratch: Path) -> Path:
     data, out = scratch / "dataset", scratch / "train"
     _run(
         [
-            _tool("miga-generate"),
+            console_tool("miga-generate"),
             "--repo_id=local/bench_eval_startup",
             f"--root={data}",
             "--tasks=[Minimal]",
@@ -114,7 +112,7 @@ def make_checkpoint(cfg: EvalStartupConfig, scratch: Path) -> Path:
     )
     _run(
         [
-            _tool("lerobot-train"),
+            console_tool("lerobot-train"),
             "--policy.type=gvla",
             "--policy.backbone_size=tiny",
             "--policy.device=cpu",
@@ -138,7 +136,7 @@ def make_checkpoint(cfg: EvalStartupConfig, scratch: Path) -> Path:
 
 def sweep_once(cfg: EvalStartupConfig, ckpt: Path, flags: list[str], out: Path) -> dict:
     cmd = [
-        _tool("miga-benchmark"),
+        console_tool("miga-benchmark"),
         f"--policy.path={ckpt}",
         "--policy.device=cpu",
         f"--env.task={cfg.category}",
@@ -160,23 +158,12 @@ def sweep_once(cfg: EvalStartupConfig, ckpt: Path, flags: list[str], out: Path) 
     return {"wall_s": wall, "cells": cells, "cells_per_min": 60.0 * cells / wall}
 
 
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown CPU"
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     cfg = parse(EvalStartupConfig, argv, prog="bench/bench_eval_startup.py", description=__doc__)
     scratch = Path(tempfile.mkdtemp(prefix="bench_eval_startup_"))
     try:
         ckpt = Path(cfg.checkpoint) if cfg.checkpoint else make_checkpoint(cfg, scratch)
-        load = os.getloadavg()
-        machine = f"{cpu_model()}, {os.cpu_count()} CPUs, load average " + ", ".join(f"{v:.2f}" for v in load)
+        machine = machine_line()
         print(
             f"# miga-benchmark --env.task={cfg.category}, {cfg.gripper} on {cfg.platform}, {cfg.episodes} "
             f"episodes per cell at once, {cfg.episode_length} steps each; {machine}",

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import json
 import os
-import platform
 import re
 import shutil
 import statistics
@@ -41,9 +40,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_machine import console_tool, machine_line
 from miga_envs.cli import Names, parse
 
-BIN = Path(sys.executable).parent
 PERIOD = re.compile(r"step:(\S+) .*?loss:([0-9.]+) .*?updt_s:([0-9.]+) data_s:([0-9.]+)")
 BEFORE = [
     "--policy.trim_language_padding=false",
@@ -109,23 +110,9 @@ class ThroughputConfig:
             raise ValueError(f"--steps={self.steps}: needs at least two log periods of {self.log_freq}")
 
 
-def _tool(name: str) -> str:
-    return shutil.which(name, path=str(BIN)) or name
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
-
-
 def make_dataset(root: Path, cfg: ThroughputConfig) -> None:
     cmd = [
-        _tool("miga-generate"),
+        console_tool("miga-generate"),
         f"--repo_id={cfg.repo_id}",
         f"--root={root}",
         "--tasks=[FlatCan]",
@@ -144,7 +131,7 @@ def make_dataset(root: Path, cfg: ThroughputConfig) -> None:
 def train_once(cfg: ThroughputConfig, root: Path, flags: list[str], steps: int, seed: int, out: Path) -> dict:
     """One ``lerobot-train`` run at the main job's settings; its periods' figures."""
     cmd = [
-        _tool("lerobot-train"),
+        console_tool("lerobot-train"),
         "--policy.type=gvla",
         "--policy.backbone=pi05",
         "--policy.backbone_size=tiny",
@@ -228,8 +215,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         root = Path(cfg.dataset_root) if cfg.dataset_root else scratch / "dataset"
         if cfg.dataset_root is None:
             make_dataset(root, cfg)
-        load = os.getloadavg()
-        machine = f"{cpu_model()}, {os.cpu_count()} CPUs, load average " + ", ".join(f"{v:.2f}" for v in load)
+        machine = machine_line()
         print(
             f"# lerobot-train, tiny gvla over pi0.5, batch {cfg.batch_size}, num_workers {cfg.num_workers}, "
             f"{cfg.steps} steps per run, medians of {cfg.runs} runs; dataset {root}; {machine}",

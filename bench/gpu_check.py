@@ -50,7 +50,6 @@ import gc
 import json
 import math
 import os
-import platform
 import statistics
 import sys
 import time
@@ -505,12 +504,9 @@ def machine_info(device: str) -> dict:
     """GPU name, CUDA / torch / LeRobot versions, CPU model and count, load average."""
     from importlib.metadata import PackageNotFoundError, version
 
-    cpu_model = platform.processor() or None
-    with contextlib.suppress(OSError):
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu_model = line.split(":", 1)[1].strip()
-                break
+    from bench_machine import cpu_model as read_cpu_model
+
+    cpu_model = read_cpu_model()
     try:
         lerobot_version = version("lerobot")
     except PackageNotFoundError:
