@@ -23,7 +23,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_expert_success import ROOT, csv, run_cells, select_tasks
-from miga_envs.cli import Names, parse
+from miga_cli import Names, parse
 
 
 def default_instances(types: tuple[str, ...], task: str, platform: str) -> list[str]:

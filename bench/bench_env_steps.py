@@ -23,7 +23,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 
-from miga_envs.cli import parse
+from miga_cli import parse
 from miga_envs.env import MigaEnv
 
 ROBOSUITE_LIFT = {"rgbd": 10.0, "state": 120.0}

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import psutil
 
-from miga_envs.cli import parse
+from miga_cli import parse
 
 
 def _sample() -> tuple[int, float]:

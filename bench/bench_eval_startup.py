@@ -42,7 +42,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_machine import console_tool, machine_line
-from miga_envs.cli import Names, parse
+from miga_cli import Names, parse
 
 WORKERS = ["--eval.use_async_envs=true", "--env.async_min_envs=1"]
 SETTINGS: dict[str, list[str]] = {

@@ -39,7 +39,7 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from miga_envs.cli import Names, parse
+from miga_cli import Names, parse
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL = 0.9

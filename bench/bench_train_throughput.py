@@ -43,7 +43,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_machine import console_tool, machine_line
-from miga_envs.cli import Names, parse
+from miga_cli import Names, parse
 
 PERIOD = re.compile(r"step:(\S+) .*?loss:([0-9.]+) .*?updt_s:([0-9.]+) data_s:([0-9.]+)")
 BEFORE = [

@@ -62,7 +62,7 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 import torch
 
-from miga_envs.cli import ConfigError, Names, parse_config
+from miga_cli import ConfigError, Names, parse_config
 
 # LeRobot, GVLA and bench_policy (which imports them) are imported inside the functions that use
 # them, once the options are checked: a bad option fails in seconds, with one line on stderr.

@@ -33,7 +33,7 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from miga_envs.cli import Names, parse
+from miga_cli import Names, parse
 from miga_envs.env import MigaEnv
 from miga_envs.rollout import run_expert_episode
 

@@ -42,7 +42,7 @@ from typing import Any
 import draccus
 from draccus.utils import DecodingError
 
-from miga_envs.cli import ConfigError, parse_config
+from miga_cli import ConfigError, parse_config
 
 EXPERIMENTS_DIR = Path(__file__).resolve().parent
 CONFIG_DIR = EXPERIMENTS_DIR / "configs"

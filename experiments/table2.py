@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from experiments import common
-from miga_envs.cli import Names
+from miga_cli import Names
 
 NAME = "table2"
 ARMS = (("gvla", "GVLA-{b}"), ("none", "{b}"))

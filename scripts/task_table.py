@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from miga_envs.cli import parse
+from miga_cli import parse
 
 BEGIN, END = "<!-- task-table:begin -->", "<!-- task-table:end -->"
 BLOCKS = ("task-table", "refused-cells", "variant-table")

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from miga_envs.cli import Names, parse
+from miga_cli import Names, parse
 from miga_envs.robots import arm_names
 from miga_taxonomy import TaxonomyError, default_taxonomy
 

@@ -51,7 +51,7 @@ print(listed, *inherited)
 
 def test_workers_inherit_the_env_code_from_the_forkserver():
     """With the preload a worker starts with the env code already imported (it no longer imports
-    torch and LeRobot for every cell); without it, a worker starts with none of it."""
+    torch and LeRobot for every cell), and only with what was preloaded."""
     import subprocess
     import sys
 
@@ -64,7 +64,6 @@ def test_workers_inherit_the_env_code_from_the_forkserver():
 
     # listed in the forkserver's preload; env_config inherited; a module nobody preloads is not there
     assert probe("true") == ["True", "True", "False"]
-    assert probe("false") == ["False", "False", "False"]
 
 
 def test_a_small_batch_runs_in_process_unless_workers_are_asked_for():

@@ -1,9 +1,9 @@
-"""One way to write a command-line tool: a draccus dataclass config per command (``miga_envs.cli``).
+"""One way to write a command-line tool: a draccus dataclass config per command (``miga_cli``).
 
 Checks that no user-facing script under src/, bench/, experiments/ or scripts/ parses with argparse,
 that each converted tool's ``--help`` lists every field with its help line, that every command line
 the docs show (README.md, docs/, scripts/*.sh, the tools' own docstrings) parses through the tool's
-config, and the forms :func:`miga_envs.cli.parse` keeps from the argparse era. Parsing only: no
+config, and the forms :func:`miga_cli.parse` keeps from the argparse era. Parsing only: no
 tool's body runs here.
 """
 
@@ -23,7 +23,7 @@ from types import ModuleType
 import pytest
 from draccus.wrappers.docstring import get_attribute_docstring, get_preferred_help_text
 
-from miga_envs.cli import ConfigError, Names, flag_kinds, normalize_args, parse, parse_config
+from miga_cli import ConfigError, Names, flag_kinds, normalize_args, parse, parse_config
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -52,7 +52,7 @@ def test_no_user_facing_script_parses_with_argparse():
         for p in files
         if (rel := p.relative_to(ROOT).as_posix()) not in ALLOWED_ARGPARSE and _imports_argparse(p)
     )
-    assert not offenders, f"parse a draccus dataclass config with miga_envs.cli.parse instead: {offenders}"
+    assert not offenders, f"parse a draccus dataclass config with miga_cli.parse instead: {offenders}"
     stale = sorted(rel for rel in ALLOWED_ARGPARSE if not _imports_argparse(ROOT / rel))
     assert not stale, f"these no longer import argparse: delete them from ALLOWED_ARGPARSE: {stale}"
 
@@ -283,7 +283,7 @@ def test_a_bad_value_is_one_line_naming_the_flag(name: str, argv: list[str], mes
     assert "\n" not in str(err.value)
 
 
-# --- the forms miga_envs.cli.parse keeps ------------------------------------------------------------
+# --- the forms miga_cli.parse keeps ------------------------------------------------------------
 
 
 @dataclass

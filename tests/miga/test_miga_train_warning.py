@@ -89,6 +89,9 @@ def test_no_warning_without_gripper_features(tmp_path):
     assert unrepaired_dataset_warning(LeRobotDatasetMetadata("me/plain", root=root)) is None
 
 
+# slow: the same check through the real commands; the tests above cover it on LeRobot's own
+# delete_episodes output with make_policy, the call lerobot-train makes
+@pytest.mark.slow
 @pytest.mark.skipif(
     shutil.which("lerobot-train", path=str(Path(sys.executable).parent)) is None,
     reason="lerobot-train is not installed",

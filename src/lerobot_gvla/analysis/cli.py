@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from miga_envs.cli import parse as parse_flags
+from miga_cli import parse as parse_flags
 
 from .settings import AnalysisSettings, settings_of
 
@@ -105,7 +105,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(
         level=os.environ.get("GVLA_LOG_LEVEL", "WARNING"), format="%(levelname)s %(name)s: %(message)s"
     )
-    cfg = parse_flags(AnalyzeConfig, argv, prog="gvla-analyze")  # a bad value: one line, exit 2
+    # a bad value: one line, exit 2; flags read as draccus reads them (a repeated flag overrides)
+    cfg = parse_flags(AnalyzeConfig, argv, prog="gvla-analyze", argparse_forms=False)
     try:
         result = analyze(cfg)
     except (AnalysisError, TaxonomyError, FileNotFoundError) as err:

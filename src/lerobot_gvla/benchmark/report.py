@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from miga_envs.cli import Names, parse
+from miga_cli import Names, parse
 
 from .rollup import _cell_md
 

@@ -11,7 +11,7 @@ from collections.abc import Callable, Sequence
 from typing import TypeVar
 
 from lerobot_gvla.miga.schema import MigaFormatError
-from miga_envs.cli import parse as parse_flags
+from miga_cli import parse as parse_flags
 
 T = TypeVar("T")
 
@@ -78,7 +78,7 @@ def run[T](
     )
     quiet_codecs()
     # one line and exit 2 for a value the config cannot take (the project's CLI convention)
-    cfg = parse_flags(config_class, argv, prog=prog)
+    cfg = parse_flags(config_class, argv, prog=prog, argparse_forms=False)
     try:
         try:
             default_taxonomy()  # a bad MIGA_TAXONOMY_PATH is unusable input for every tool

@@ -15,7 +15,9 @@ A value the config cannot take ends in one line on stderr, ``<prog>: error: --fi
 code 2, as argparse does for an unknown flag. A config checks its own values in ``__post_init__``
 by raising ``ValueError`` with a message that names the flag and what would be valid.
 
-This module imports draccus and the standard library only (no torch, no LeRobot).
+It is a package of its own, importing draccus and the standard library only (no torch, no
+LeRobot, no MuJoCo), so that the simulator's tools and the dataset format's tools, which must not
+import each other's heavy dependencies, share it.
 """
 
 from __future__ import annotations
@@ -190,14 +192,23 @@ def error_line(err: BaseException) -> str:
 
 
 def parse_config[T](
-    config_class: type[T], argv: Sequence[str] | None = None, *, prog: str, description: str | None = None
+    config_class: type[T],
+    argv: Sequence[str] | None = None,
+    *,
+    prog: str,
+    description: str | None = None,
+    argparse_forms: bool = True,
 ) -> T:
     """Parse ``argv`` (default: ``sys.argv[1:]``) into ``config_class``.
 
     ``--help`` and flags argparse itself refuses (an unknown flag, a flag without its value) exit
     as argparse does (code 0 / 2); a value the config cannot take raises :class:`ConfigError`.
+    ``argparse_forms=False`` reads the flags exactly as draccus does (a repeated flag overrides the
+    earlier one, as in LeRobot's commands), for the tools that never had an argparse parser.
     """
-    args = normalize_args(config_class, sys.argv[1:] if argv is None else argv)
+    args = list(sys.argv[1:] if argv is None else argv)
+    if argparse_forms:
+        args = normalize_args(config_class, args)
     parser = ArgumentParser(config_class=config_class, prog=prog, description=description)
     try:
         return parser.parse_args(args)
@@ -210,11 +221,18 @@ def parse_config[T](
 
 
 def parse[T](
-    config_class: type[T], argv: Sequence[str] | None = None, *, prog: str, description: str | None = None
+    config_class: type[T],
+    argv: Sequence[str] | None = None,
+    *,
+    prog: str,
+    description: str | None = None,
+    argparse_forms: bool = True,
 ) -> T:
     """:func:`parse_config`, ending a bad value in ``<prog>: error: <one line>`` and exit code 2."""
     try:
-        return parse_config(config_class, argv, prog=prog, description=description)
+        return parse_config(
+            config_class, argv, prog=prog, description=description, argparse_forms=argparse_forms
+        )
     except ConfigError as err:
         print(f"{prog}: error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
