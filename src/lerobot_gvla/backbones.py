@@ -12,8 +12,11 @@ GVLA never re-implements pi0 / pi0.5. It subclasses LeRobot's ``PI05Pytorch`` / 
 * ``PaliGemmaWithExpertModel.forward``: when adapters are active, the joint (training) pass runs the
   same per-layer function LeRobot runs (``compute_layer_complete``) and adds the MoA residual to the
   action-expert stream after the chosen layers; the suffix-only (denoising) pass gets the same
-  residual from forward hooks on those expert layers. With no gripper context set, every call goes
-  straight to LeRobot's code, so GVLA with its gripper parts off *is* the backbone.
+  residual from forward hooks on those expert layers. With no gripper context set and
+  ``attention_implementation="eager"``, every call goes straight to LeRobot's code, so GVLA with its
+  gripper parts off *is* the backbone; with ``"sdpa"`` (the default) the joint pass runs the same
+  layer function in GVLA's loop with torch's fused attention in place of the explicit one
+  (:mod:`lerobot_gvla.speedups`), equal up to float rounding.
 """
 
 from __future__ import annotations

@@ -232,7 +232,7 @@ def test_a_phase_stops_at_its_deadline_and_says_so(built):
     cfg = tiny_config(
         train_rounds=100_000, chunk_rounds=100_000, train_warmup=0, train_share=0.4, noise_floor=False
     )
-    budget = gpu_check.Budget(total_s=10.0, reserve_s=0.0, start=time.perf_counter())
+    budget = gpu_check.Budget(total_s=4.0, reserve_s=0.0, start=time.perf_counter())
     deadline = budget.share(1)
     rows, phases = gpu_check.check_backbone(cfg, "pi05", "fp32", budget, deadline)
     by_name = {p.name: p for p in phases}
@@ -242,7 +242,7 @@ def test_a_phase_stops_at_its_deadline_and_says_so(built):
         assert phase.status == "stopped" and 1 <= phase.rounds < 100_000, phase
         assert f"{name}: stopped by the budget after {phase.rounds} of 100000 rounds" in rows[1]["notes"]
     # a round started before the deadline may finish after it: seconds, not the run's minutes
-    assert budget.elapsed() < 10.0 + 10.0
+    assert budget.elapsed() < 4.0 + 10.0
     assert rows[1]["train_noise_pct"] is None and rows[1]["train_overhead_pct"] is not None
     gc.collect()  # the policies do not outlive their check: the next backbone needs the memory
     assert len(built) == 2 and all(ref() is None for ref in built)

@@ -99,6 +99,9 @@ print("LOADED-WITH-PLUGIN")
 """
 
 
+# slow: documents LeRobot's own refusal (the reason the README imports the plugin); the snippet test
+# above covers loading with the import
+@pytest.mark.slow
 def test_without_the_plugin_import_lerobot_cannot_load_the_checkpoint(checkpoint, tmp_path):
     """The README's reason for ``import lerobot_policy_gvla``: LeRobot's loaders need it."""
     assert "import lerobot_policy_gvla" in readme_snippet()
