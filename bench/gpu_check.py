@@ -392,15 +392,23 @@ def check_backbone(cfg: GPUCheckConfig, backbone: str, precision: str, budget: B
         runners["backbone_copy"] = Runner(base, train_batch, infer_batch, opt, autocast, sync)
     pair = ("backbone", "gvla")
 
-    # --- training step -----------------------------------------------------------------------------
-    def train_phase(where: list[str], phase: Phase, phase_deadline: float) -> None:
-        for i in range(cfg.train_warmup):
+    def warm_up(
+        where: list[str], phase: Phase, phase_deadline: float, count: int, call: str, unit: str
+    ) -> bool:
+        """``count`` calls of each policy's ``call``; False (the phase stopped) if the deadline came first."""
+        for i in range(count):
             if i and time.perf_counter() >= phase_deadline:
-                phase.status, phase.detail = "stopped", f"in warm-up, after {i} of {cfg.train_warmup} steps"
-                return
+                phase.status, phase.detail = "stopped", f"in warm-up, after {i} of {count} {unit}"
+                return False
             for name in pair:
                 where[0] = name
-                runners[name].train_step()
+                getattr(runners[name], call)()
+        return True
+
+    # --- training step -----------------------------------------------------------------------------
+    def train_phase(where: list[str], phase: Phase, phase_deadline: float) -> None:
+        if not warm_up(where, phase, phase_deadline, cfg.train_warmup, "train_step", "steps"):
+            return
         for name in pair:  # peak memory of one steady-state step of each, reset in between
             where[0] = name
             # lerobot-train frees the gradients at the end of each step, before the next forward
@@ -424,13 +432,8 @@ def check_backbone(cfg: GPUCheckConfig, backbone: str, precision: str, budget: B
 
     # --- action chunk ------------------------------------------------------------------------------
     def chunk_phase(where: list[str], phase: Phase, phase_deadline: float) -> None:
-        for i in range(cfg.chunk_warmup):
-            if i and time.perf_counter() >= phase_deadline:
-                phase.status, phase.detail = "stopped", f"in warm-up, after {i} of {cfg.chunk_warmup} calls"
-                return
-            for name in pair:
-                where[0] = name
-                runners[name].chunk()
+        if not warm_up(where, phase, phase_deadline, cfg.chunk_warmup, "chunk", "calls"):
+            return
         where[0] = "paired rounds"
         times = paired(runners, "infer", cfg.chunk_rounds, 1, deadline=phase_deadline)
         _fill(rows, names, times, "chunk", phase, cfg.chunk_rounds)

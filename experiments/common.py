@@ -766,10 +766,6 @@ def write_table(out: Path, name: str, table: Mapping[str, Any]) -> dict[str, Pat
     return paths
 
 
-#: height of the stub that makes a 0 % success-rate bar visible (its label says "0/n")
-ZERO_BAR_STUB = 2.5
-
-
 def _is_rate(cell: Any) -> bool:
     return isinstance(cell, Mapping) and "rate" in cell
 
@@ -785,6 +781,8 @@ def table_figure(table: Mapping[str, Any]):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from lerobot_gvla.benchmark.rollup import draw_rate_bars
 
     columns, rows = list(table["columns"]), list(table["rows"])
     plot_cols = table.get("plot_columns") or [
@@ -824,24 +822,22 @@ def table_figure(table: Mapping[str, Any]):
                     zero.append(cell["k"] == 0)
                 else:
                     zero.append(False)
-            heights = [ZERO_BAR_STUB if z else y for y, z in zip(ys, zero, strict=True)]
-            bars = ax.bar(xs, heights, width=width, label=row["label"], color=color)
-            for bar, z in zip(bars, zero, strict=True):
-                if z:
-                    bar.set(facecolor="white", edgecolor=color, hatch="////", linewidth=1.0)
-            # whiskers from the true value, not from a 0 % bar's stub
-            ax.errorbar(xs, ys, yerr=errs, fmt="none", ecolor="black", capsize=2, linewidth=1.0)
-            for x, y, text in labels:
-                ax.annotate(
-                    text,
-                    (x, y),
-                    xytext=(0, 3),
-                    textcoords="offset points",
-                    ha="center",
-                    va="bottom",
-                    fontsize=6,
-                    rotation=label_rotation,
-                )
+            draw_rate_bars(
+                ax,
+                xs,
+                ys,
+                errs,
+                labels,
+                zero,
+                color=color,
+                width=width,
+                label=row["label"],
+                capsize=2,
+                linewidth=1.0,
+                fontsize=6,
+                offset=3,
+                rotation=label_rotation,
+            )
         for j, col in enumerate(cols):
             if all(_plot_value(r["cells"].get(col)) is None for r in drawn):
                 ax.text(

@@ -186,6 +186,49 @@ def markdown(r: Mapping[str, Any], title: str = "MiGA benchmark") -> str:
 ZERO_BAR_STUB = 2.5
 
 
+def draw_rate_bars(
+    ax,
+    xs: list[float],
+    values: list[float],
+    errors: list[list[float]],
+    labels: list[tuple[float, float, str]],
+    zero: list[bool],
+    *,
+    color,
+    width: float,
+    label: str | None = None,
+    min_height: float = 0.0,
+    capsize: float = 3,
+    linewidth: float = 1.2,
+    fontsize: float = 7,
+    offset: float = 4,
+    rotation: float = 0,
+):
+    """Success-rate bars on ``ax``: a bar whose ``zero`` flag is set is a hatched stub of
+    :data:`ZERO_BAR_STUB` (so that 0 % is not mistaken for a missing bar), the others at least
+    ``min_height`` tall; error bars start at the true ``values``; each ``(x, y, text)`` of ``labels``
+    is written above its point. Returns the bars."""
+    heights = [ZERO_BAR_STUB if z else max(v, min_height) for v, z in zip(values, zero, strict=True)]
+    bars = ax.bar(xs, heights, width=width, label=label, color=color)
+    for bar, z in zip(bars, zero, strict=True):
+        if z:
+            bar.set(facecolor="white", edgecolor=color, hatch="////", linewidth=1.0)
+    # the whiskers start at the true rate, not at a 0 % bar's stub
+    ax.errorbar(xs, values, yerr=errors, fmt="none", ecolor="black", capsize=capsize, linewidth=linewidth)
+    for x, y, text in labels:
+        ax.annotate(
+            text,
+            (x, y),
+            xytext=(0, offset),
+            textcoords="offset points",
+            ha="center",
+            va="bottom",
+            fontsize=fontsize,
+            rotation=rotation,
+        )
+    return bars
+
+
 def plot(r: Mapping[str, Any], path: str | Path, title: str = "MiGA benchmark") -> Path:
     """Write :func:`benchmark_figure` of roll-up ``r`` as the PNG ``path``; returns ``path``."""
     fig = benchmark_figure(r, title)  # selects the Agg backend before pyplot is imported here
@@ -233,23 +276,11 @@ def benchmark_figure(r: Mapping[str, Any], title: str = "MiGA benchmark"):
             err[0].append(rate - 100 * lo)
             err[1].append(100 * hi - rate)
             labels.append((x, 100 * hi, f"{c['successes']}/{c['n']}"))
-        bars = ax.bar(xs, [max(y, ZERO_BAR_STUB) for y in ys], width=width, label=gtype, color=color)
-        for bar, y in zip(bars, ys, strict=True):
-            if y == 0:
-                bar.set(facecolor="white", edgecolor=color, hatch="////", linewidth=1.0)
-                any_zero = True
-        # the whiskers start at the true rate, not at a 0 % bar's stub
-        ax.errorbar(xs, ys, yerr=err, fmt="none", ecolor="black", capsize=3, linewidth=1.2)
-        for x, top, text in labels:
-            ax.annotate(
-                text,
-                (x, top),
-                xytext=(0, 4),
-                textcoords="offset points",
-                ha="center",
-                va="bottom",
-                fontsize=7,
-            )
+        zero = [y == 0 for y in ys]
+        any_zero = any_zero or any(zero)
+        draw_rate_bars(
+            ax, xs, ys, err, labels, zero, color=color, width=width, label=gtype, min_height=ZERO_BAR_STUB
+        )
     for j, cat in enumerate(CATEGORY_COLUMNS):
         if r["category"].get(cat) is None:
             ax.text(j, 50, "no episodes", ha="center", va="center", fontsize=9, color="0.4", style="italic")
