@@ -55,18 +55,20 @@ miga-info --repo_id="$REPO_ID" --root="$OUT/dataset"
 # train RUN TOKENIZER: tiny GVLA over pi0.5 with the from-scratch schedule of lerobot_configs/gvla_tiny_cpu.json
 train() {
     local run="$1" tokenizer="$2" dir="$OUT/train_$1"
-    local last="$dir/checkpoints/last"
-    local want; want=$(printf '%06d' "$STEPS")
-    if [ -f "$last/pretrained_model/model.safetensors" ] && [ "$(basename "$(readlink -f "$last")")" = "$want" ]; then
-        stamp "   $run: checkpoint of step $STEPS exists, skipped"
-        return
-    fi
-    if [ -f "$last/pretrained_model/train_config.json" ]; then
-        stamp "   $run: resuming from $(basename "$(readlink -f "$last")")"
-        lerobot-train --config_path="$last/pretrained_model/train_config.json" --resume=true --steps="$STEPS"
-        return
-    fi
-    rm -rf "$dir"  # started but no checkpoint saved yet: nothing to keep
+    # the newest numbered checkpoint whose files are all whole decides: `checkpoints/last` may be
+    # missing (a save killed between LeRobot's unlink and relink) or name a half-written folder (a
+    # full disk); a folder holding only partial checkpoints stops the job (exit 1), never deleted
+    local decision
+    decision=$(python -m lerobot_gvla.checkpoints --output_dir="$dir" --steps="$STEPS") || exit 1
+    local newest="${decision#* }"
+    case "$decision" in
+        done*) stamp "   $run: checkpoint of step $STEPS exists, skipped"; return ;;
+        resume*)
+            stamp "   $run: resuming from $(basename "$newest")"
+            lerobot-train --config_path="$newest/pretrained_model/train_config.json" --resume=true --steps="$STEPS"
+            return ;;
+    esac
+    rm -rf "$dir"  # "fresh": started but no checkpoint file saved yet, nothing to keep
     lerobot-train --policy.type=gvla --policy.backbone=pi05 --policy.backbone_size=tiny \
         --policy.gripper_tokenizer="$tokenizer" --policy.device=cpu --policy.push_to_hub=false \
         --policy.chunk_size=10 --policy.n_action_steps=10 --policy.optimizer_lr=3e-4 \
@@ -80,13 +82,20 @@ stamp "== 3/6 train tiny GVLA and the gripper-agnostic baseline ($STEPS steps at
 train gvla gvla
 train baseline none
 
+# the trained checkpoint of RUN: its newest complete one (the `last` link may be missing)
+checkpoint_of() {
+    local d; d=$(python -m lerobot_gvla.checkpoints --output_dir="$OUT/train_$1" --steps="$STEPS") || exit 1
+    echo "${d#* }/pretrained_model"
+}
+
 stamp "== 4/6 evaluate on the benchmark protocol ($EVAL_EPISODES episodes per cell)"
 for run in gvla baseline; do
-    if [ -f "$OUT/eval_$run/benchmark.json" ] && [ "$OUT/eval_$run/benchmark.json" -nt "$OUT/train_$run/checkpoints/last/pretrained_model/model.safetensors" ]; then
+    ckpt=$(checkpoint_of "$run")
+    if [ -f "$OUT/eval_$run/benchmark.json" ] && [ "$OUT/eval_$run/benchmark.json" -nt "$ckpt/model.safetensors" ]; then
         stamp "   $run: evaluated, skipped"; continue
     fi
     rm -rf "$OUT/eval_$run"
-    miga-benchmark --policy.path="$OUT/train_$run/checkpoints/last/pretrained_model" --policy.device=cpu \
+    miga-benchmark --policy.path="$ckpt" --policy.device=cpu \
         --env.task="$TASK" --env.grippers="$GRIPPERS" --env.platforms="$PLATFORMS" \
         --env.image_size="$IMAGE_SIZE" --env.episode_length="$EVAL_EPISODE_LENGTH" \
         --eval.n_episodes="$EVAL_EPISODES" --eval.batch_size=1 --output_dir="$OUT/eval_$run"
@@ -95,10 +104,11 @@ done
 stamp "== 5/6 analyse (PE, CAPD, LPA, GCS, S_type, embeddings) on the held-out split"
 if command -v gvla-analyze >/dev/null 2>&1; then
     for run in gvla baseline; do
-        if [ -f "$OUT/analysis_$run/analysis.json" ] && [ "$OUT/analysis_$run/analysis.json" -nt "$OUT/train_$run/checkpoints/last/pretrained_model/model.safetensors" ]; then
+        ckpt=$(checkpoint_of "$run")
+        if [ -f "$OUT/analysis_$run/analysis.json" ] && [ "$OUT/analysis_$run/analysis.json" -nt "$ckpt/model.safetensors" ]; then
             stamp "   $run: analysed, skipped"; continue
         fi
-        gvla-analyze --policy.path="$OUT/train_$run/checkpoints/last/pretrained_model" --policy.device=cpu \
+        gvla-analyze --policy.path="$ckpt" --policy.device=cpu \
             --dataset.repo_id="${REPO_ID}_heldout" --dataset.root="$OUT/heldout" --dataset.video_backend=pyav \
             --max_samples="$ANALYSIS_SAMPLES" --output_dir="$OUT/analysis_$run"
     done

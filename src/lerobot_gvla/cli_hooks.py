@@ -136,6 +136,11 @@ def check_config_path(value: str | os.PathLike[str]) -> None:
             )
         return
     if surely_local(text) or path.suffix.lower() in (".json", ".yaml", ".yml"):
+        from lerobot_gvla.checkpoints import missing_last_hint
+
+        hint = missing_last_hint(text)  # a save killed between unlinking `last` and relinking it
+        if hint:
+            raise CheckpointPathError(f"--config_path={text}: no such file{hint}")
         raise CheckpointPathError(
             f"--config_path={text}: no such config file or folder ({CONFIG_PATH_VALID})"
         )
@@ -164,6 +169,10 @@ def _wrap_policy_from_pretrained() -> None:
         text = str(pretrained_name_or_path)
         flag = _policy_path_flag(text)
         check_checkpoint_path(flag, text)
+        if Path(text).is_dir():  # a truncated or overwritten file is named before anything loads
+            from lerobot_gvla.checkpoints import check_pretrained_folder
+
+            check_pretrained_folder(Path(text), flag)
         if not looks_local(text) or Path(text).exists():
             return original(cls, pretrained_name_or_path, *args, **kwargs)
         from huggingface_hub.errors import HFValidationError
@@ -215,6 +224,119 @@ def _wrap_group_description() -> None:
     DataclassWrapper.description = property(description)
 
 
+def check_output_dir_writable(output_dir: Path) -> None:
+    """Raise :class:`CheckpointError` unless ``lerobot-train`` can create its checkpoints below ``output_dir``.
+
+    Checked before the first step: LeRobot would otherwise train until its first save and fail
+    there, losing the steps.
+    """
+    from lerobot_gvla.checkpoints import CheckpointError
+
+    folder = Path(output_dir).absolute()
+    for candidate in (folder / "checkpoints", folder, *folder.parents):
+        if candidate.exists():
+            break
+    if not candidate.is_dir():
+        raise CheckpointError(f"--output_dir={output_dir}: {candidate} is a file, not a folder")
+    import tempfile
+
+    try:  # a real write, not os.access: it also sees read-only mounts, ACLs and root's rights
+        fd, probe = tempfile.mkstemp(prefix=".gvla-write-probe-", dir=candidate)
+    except OSError as err:
+        raise CheckpointError(
+            f"--output_dir={output_dir}: {candidate} is not writable ({err.strerror}), so no checkpoint "
+            "could be saved; choose a writable --output_dir"
+        ) from None
+    os.close(fd)
+    os.unlink(probe)
+
+
+def _wrap_train_validate() -> None:
+    """``TrainPipelineConfig.validate``: refuse an unwritable output folder and a partial resume point."""
+    from lerobot.configs.train import TrainPipelineConfig
+
+    original = TrainPipelineConfig.validate
+    if getattr(original, "gvla_hook", False):
+        return
+
+    @functools.wraps(original)
+    def validate(self) -> None:
+        original(self)
+        from lerobot_gvla.checkpoints import check_resumable
+
+        if self.resume and self.checkpoint_path is not None and Path(self.checkpoint_path).is_dir():
+            check_resumable(Path(self.checkpoint_path))
+        if self.output_dir is not None and not self.job.is_remote:
+            check_output_dir_writable(Path(self.output_dir))
+
+    validate.gvla_hook = True  # type: ignore[attr-defined]
+    TrainPipelineConfig.validate = validate
+
+
+#: how an error from safetensors' writer says the disk is full
+_NO_SPACE = ("os error 28", "No space left", "StorageFull", "code: 28")
+
+
+def _is_no_space(err: BaseException) -> bool:
+    import errno
+
+    if isinstance(err, OSError):
+        return err.errno in (errno.ENOSPC, errno.EDQUOT)
+    return type(err).__name__ == "SafetensorError" and any(m in str(err) for m in _NO_SPACE)
+
+
+def saving_checkpoint(original):
+    """Wrap LeRobot's ``save_checkpoint``: a failed save leaves no partial folder and says so in one line.
+
+    On a full disk (an ``OSError`` ENOSPC, or safetensors' "os error 28") or any other write error,
+    the half-written step folder is removed (``last`` still names the previous checkpoint: LeRobot
+    re-points it only after a save) and a :class:`~lerobot_gvla.checkpoints.CheckpointError` names
+    the folder and how to resume. A complete save gets the umask's file modes (safetensors writes
+    0600 files).
+    """
+    if getattr(original, "gvla_hook", False):
+        return original
+
+    @functools.wraps(original)
+    def save_checkpoint(checkpoint_dir: Path, step: int, *args, **kwargs) -> None:
+        import shutil
+
+        from lerobot_gvla.checkpoints import CheckpointError, resume_hint, run_folder_of
+        from lerobot_gvla.miga.atomic import follow_umask_tree
+
+        existed = Path(checkpoint_dir).exists()
+        try:
+            original(checkpoint_dir, step, *args, **kwargs)
+        except Exception as err:
+            if not (isinstance(err, OSError) or type(err).__name__ == "SafetensorError"):
+                raise
+            if not existed:
+                shutil.rmtree(checkpoint_dir, ignore_errors=True)
+            what = "no space left on the device" if _is_no_space(err) else root_reason(err)
+            removed = "the partial folder was removed" if not existed else "the folder is incomplete"
+            raise CheckpointError(
+                f"saving the checkpoint of step {step} to {checkpoint_dir} failed ({what}); {removed}"
+                f"{resume_hint(run_folder_of(Path(checkpoint_dir)))}"
+            ) from None  # the one-line printer shows the root of a `from` chain: this line is it
+        follow_umask_tree(checkpoint_dir)
+
+    save_checkpoint.gvla_hook = True  # type: ignore[attr-defined]
+    return save_checkpoint
+
+
+def _wrap_train_checkpoint_saving() -> None:
+    """Wrap the ``save_checkpoint`` that ``lerobot-train``'s loop calls (its module imported it by name)."""
+    from lerobot.common import train_utils
+
+    train_utils.save_checkpoint = saving_checkpoint(train_utils.save_checkpoint)
+    # lerobot-train's module (or `python -m lerobot.scripts.lerobot_train`, which runs as __main__)
+    # bound the name at import time, before the plugin was imported
+    for module in (sys.modules.get("lerobot.scripts.lerobot_train"), sys.modules.get("__main__")):
+        fn = getattr(module, "save_checkpoint", None)
+        if fn is not None and getattr(fn, "__module__", "") == train_utils.__name__:
+            module.save_checkpoint = saving_checkpoint(fn)
+
+
 def _parsing_error_str(self: BaseException) -> str:
     text = Exception.__str__(self)
     cause = self.__cause__
@@ -235,6 +357,7 @@ def own_error_types() -> tuple[type[BaseException], ...]:
     """The error classes whose uncaught instances are printed as one line."""
     from draccus.utils import ParsingError
 
+    from lerobot_gvla.checkpoints import CheckpointError
     from lerobot_gvla.env_config import MigaEnvConfigError
     from lerobot_gvla.miga.schema import MigaFormatError
     from miga_envs.errors import MigaEnvError
@@ -247,6 +370,7 @@ def own_error_types() -> tuple[type[BaseException], ...]:
         MigaEnvConfigError,
         ParsingError,
         CheckpointPathError,
+        CheckpointError,
     )
 
 
@@ -293,6 +417,10 @@ def _close_progress_bars() -> bool:
 
 
 def _is_own(exc: BaseException) -> bool:
+    from miga_taxonomy import TaxonomyError  # the standard library only: importable when the rest is not
+
+    if isinstance(exc, TaxonomyError):  # e.g. a bad MIGA_TAXONOMY_PATH, which miga_envs' import reads
+        return True
     try:
         types = own_error_types()
     except Exception:  # a half-installed environment: never hide the original error
@@ -321,6 +449,8 @@ def install() -> None:
     _wrap_policy_from_pretrained()
     _wrap_config_path_reading()
     _wrap_group_description()
+    _wrap_train_validate()
+    _wrap_train_checkpoint_saving()
     _installed = True
 
 

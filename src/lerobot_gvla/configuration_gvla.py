@@ -371,6 +371,10 @@ class GVLAConfig(PreTrainedConfig):
         from lerobot_gvla.cli_hooks import check_checkpoint_path
 
         check_checkpoint_path("--policy.init_from", source)  # a mistyped local folder is not a hub id
+        if Path(source).is_dir():  # a truncated or overwritten file, named before anything is built
+            from lerobot_gvla.checkpoints import check_pretrained_folder
+
+            check_pretrained_folder(Path(source), "--policy.init_from")
         cfg_file = Path(source) / "config.json"
         if not cfg_file.is_file():
             try:

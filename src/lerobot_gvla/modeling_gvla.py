@@ -257,6 +257,10 @@ class GVLAPolicy(PreTrainedPolicy):
         """Weights of a GVLA checkpoint; rows of instances it does not know keep their fresh values."""
         from safetensors.torch import load_file
 
+        from .checkpoints import check_pretrained_folder
+
+        if Path(source).is_dir():
+            check_pretrained_folder(Path(source), "--policy.init_from")
         state = load_file(str(resolve_checkpoint_file(source)))
         key = "gripper_conditioner.instance_prompts"
         self._known_instances = None
@@ -314,6 +318,9 @@ class GVLAPolicy(PreTrainedPolicy):
             config = PreTrainedConfig.from_pretrained(pretrained_name_or_path, **kwargs)
         dataset_meta = kwargs.get("dataset_meta")
         if Path(pretrained_name_or_path).is_dir():
+            from .checkpoints import check_pretrained_folder
+
+            check_pretrained_folder(Path(pretrained_name_or_path), "pretrained path")
             check_checkpoint_files(config, Path(pretrained_name_or_path))
         check_checkpoint_fits(config, dataset_meta)
         check_layout_fits(config, dataset_meta)

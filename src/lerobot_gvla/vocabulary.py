@@ -527,6 +527,7 @@ def check_dataset_consistency(
         _check_miga_json(path, info, label)
     types = dict(instance_types or {})
     _check_episode_types(dataset_meta, types, label)
+    _check_frames_match_episodes(dataset_meta, info, label)
     for (_, gtype, instance), count in dataset_gripper_counts(dataset_meta, info).items():
         expected = types.get(instance)
         if expected is not None and gtype != expected:
@@ -624,22 +625,71 @@ _ID_ROWS_CACHE: dict[tuple, dict[tuple[int, int, int], int]] = {}
 
 
 def _id_rows(signature: tuple) -> dict[tuple[int, int, int], int]:
+    out: dict[tuple[int, int, int], int] = {}
+    for (_, p, t, i), n in _episode_id_rows(signature).items():
+        out[(p, t, i)] = out.get((p, t, i), 0) + n
+    return out
+
+
+def _episode_id_rows(signature: tuple) -> dict[tuple[int, int, int, int], int]:
+    """(episode, platform id, type id, instance id) -> number of frames, read from the data files."""
     if signature not in _ID_ROWS_CACHE:
         import numpy as np
         import pyarrow.parquet as pq
 
-        columns = [GRIPPER_KEYS[level] for level in GRIPPER_LEVELS]
+        columns = ["episode_index"] + [GRIPPER_KEYS[level] for level in GRIPPER_LEVELS]
         parts = []
         for path, _, _ in signature:
             table = pq.read_table(path, columns=columns)
             parts.append(np.stack([_int_column(table.column(c)) for c in columns], axis=1))
-        ids = np.concatenate(parts) if parts else np.zeros((0, 3), dtype=np.int64)
+        ids = np.concatenate(parts) if parts else np.zeros((0, 4), dtype=np.int64)
         unique, counts = np.unique(ids, axis=0, return_counts=True)
         _ID_ROWS_CACHE.clear()  # one dataset at a time
         _ID_ROWS_CACHE[signature] = {
             tuple(int(v) for v in row): int(n) for row, n in zip(unique, counts, strict=True)
         }
     return _ID_ROWS_CACHE[signature]
+
+
+def _check_frames_match_episodes(dataset_meta: Any, info: DatasetGripperInfo, label: str) -> None:
+    """Each episode's frames carry the gripper its ``meta/episodes`` row names.
+
+    The frames' id columns are what the model is conditioned on; the episodes table is what
+    miga-validate, miga-info and the per-gripper reports read. Where they disagree the run would
+    train on one gripper's prompts while every report names another (the gripper accuracy then
+    reads 0 with no word).
+    """
+    from miga_taxonomy import EPISODE_COLUMNS
+
+    episodes = getattr(dataset_meta, "episodes", None)
+    names = getattr(episodes, "column_names", None) or []
+    levels = [lv for lv in GRIPPER_LEVELS if EPISODE_COLUMNS[lv] in names]
+    root = getattr(dataset_meta, "root", None)
+    files = sorted((Path(root) / "data").rglob("*.parquet")) if root is not None else []
+    if not levels or not files:
+        return
+    data = episodes.select_columns(["episode_index", *(EPISODE_COLUMNS[lv] for lv in levels)]).to_dict()
+    said = {
+        int(ep): {lv: data[EPISODE_COLUMNS[lv]][row] for lv in levels}
+        for row, ep in enumerate(data["episode_index"])
+    }
+    signature = tuple((str(f), f.stat().st_size, f.stat().st_mtime_ns) for f in files)
+    vocab = info.vocabulary
+    for (ep, *ids), count in _episode_id_rows(signature).items():
+        row = said.get(ep)
+        if row is None:
+            continue
+        for level, index in zip(GRIPPER_LEVELS, ids, strict=True):
+            expected = row.get(level)
+            got = vocab[level][index] if 0 <= index < len(vocab[level]) else None
+            if expected and got is not None and got != expected:
+                raise GripperVocabularyError(
+                    f"{label}: {count} frame(s) of episode {ep} carry the gripper {level} {got!r} "
+                    f"({GRIPPER_KEYS[level]}), but meta/episodes says episode {ep} used {expected!r} "
+                    f"({EPISODE_COLUMNS[level]}); the frames' ids and the episodes table contradict each "
+                    "other (miga-validate lists every such episode); correct whichever is wrong, the frames' "
+                    "id columns or the episodes table's miga/* columns (miga-repair cannot tell which)"
+                )
 
 
 def _int_column(column: Any):
@@ -694,6 +744,33 @@ def _vocabulary_difference(
     return "no difference"
 
 
+def _check_train_config_vocabulary(vocab: dict[str, list[str]], cfg_file: Path, train_file: Path) -> None:
+    """A training checkpoint's ``train_config.json`` keeps the vocabulary the run trained with.
+
+    Two names swapped in both ``config.json`` and ``policy_preprocessor.json`` agree with each other,
+    but would hand one gripper another's trained rows: the third copy, which LeRobot writes beside
+    them, tells.
+    """
+    import json
+
+    if not train_file.is_file():
+        return  # a checkpoint saved outside lerobot-train (save_pretrained) has no third copy
+    try:
+        saved = ((json.loads(train_file.read_text()).get("policy") or {}).get("gripper_vocabulary")) or None
+    except (OSError, ValueError) as err:
+        raise GripperVocabularyError(f"{train_file} cannot be read ({err})") from None
+    if saved is None:
+        return
+    saved = {lv: list(saved.get(lv) or []) for lv in GRIPPER_LEVELS}
+    if saved != {lv: list(vocab.get(lv) or []) for lv in GRIPPER_LEVELS}:
+        raise GripperVocabularyError(
+            f"{cfg_file} (gripper_vocabulary) and {train_file} (policy.gripper_vocabulary, the order the "
+            f"run trained with) disagree: {_vocabulary_difference(vocab, saved, ('config.json', train_file.name))}; "
+            "config.json was edited: restore its gripper_vocabulary (and policy_preprocessor.json's "
+            "model_vocabulary) from train_config.json"
+        )
+
+
 def check_checkpoint_files(config: GVLAConfig, folder: Path) -> None:
     """Cross-check a local checkpoint's ``config.json``, ``policy_preprocessor.json`` and weights.
 
@@ -723,6 +800,7 @@ def check_checkpoint_files(config: GVLAConfig, folder: Path) -> None:
                         f"disagree: {_vocabulary_difference(vocab, saved, ('config.json', pre_file.name))}; one of them was edited, restore it "
                         "(the processor maps ids into the processor file's order, the weights follow the config's)"
                     )
+    _check_train_config_vocabulary(vocab, cfg_file, folder / "train_config.json")
     weights = folder / "model.safetensors"
     if not weights.is_file():
         return

@@ -134,6 +134,34 @@ def test_episodes_table_contradicting_the_instance_type_is_refused(tmp_path):
         make_config().resolve_vocabulary(meta)
 
 
+def test_frames_contradicting_the_episodes_table_are_refused(tmp_path):
+    """Episode 0's frames relabelled as another instance of the same type (so no type check fires)."""
+    from lerobot.datasets import LeRobotDatasetMetadata
+
+    root = tmp_path / "ds"
+    make_dataset(root, episodes=2, frames=2)
+    meta = LeRobotDatasetMetadata("test/miga_tiny", root=root)
+    make_config().resolve_vocabulary(meta)  # consistent: accepted
+    vocab = default_taxonomy().vocabulary()
+    other = vocab["instance"].index("robotiq_2f85")  # a parallel jaw, like episode 0's franka_hand
+    for path in sorted((root / "data").rglob("*.parquet")):
+        table = pq.read_table(path)
+        column = table.column("observation.gripper.instance").to_pylist()
+        episodes = table.column("episode_index").to_pylist()
+        fixed = [other if ep == 0 else ids for ep, ids in zip(episodes, column, strict=True)]
+        index = table.schema.get_field_index("observation.gripper.instance")
+        table = table.set_column(
+            index, table.schema.field(index), pa.array(fixed, table.schema.field(index).type)
+        )
+        pq.write_table(table, path)
+    meta = LeRobotDatasetMetadata("test/miga_tiny", root=root)
+    with pytest.raises(
+        GripperVocabularyError,
+        match=r"2 frame\(s\) of episode 0 carry the gripper instance 'robotiq_2f85'.*used 'franka_hand'",
+    ):
+        make_config().resolve_vocabulary(meta)
+
+
 def test_training_records_the_grippers_of_the_dataset(tmp_path):
     ds = make_dataset(tmp_path / "ds", episodes=3, frames=2)
     cfg = make_config()
