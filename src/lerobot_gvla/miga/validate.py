@@ -2,9 +2,15 @@
 
 Checks, in order (a failed structural check stops the checks that depend on it):
 
-1. LeRobot structure: ``meta/info.json`` (codebase v3.0), the episodes table (contiguous indices,
-   lengths, frame ranges), data rows per episode, every numeric frame column finite (no NaN or
-   inf), video files present and as long as the episode. Every video is decoded (PyAV, frames
+1. LeRobot structure: every meta file LeRobot reads (``meta/info.json`` (codebase v3.0),
+   ``meta/tasks.parquet`` (task_index 0..n-1 by row), the episodes table (contiguous indices,
+   lengths, frame ranges), ``meta/stats.json``), each data file's columns exactly the non-video
+   features, data rows per episode, and the bookkeeping LeRobotDataset indexes by without checking
+   it (a wrong value loads other frames, not an error): ``index`` = the row's position in the data,
+   each episode one run of rows at its ``dataset_from_index``/``dataset_to_index``, ``frame_index``
+   0..n-1 in order, ``timestamp`` = ``frame_index / fps`` within LeRobot's tolerance, ``task_index``
+   a row of tasks.parquet. Every numeric frame column finite (no NaN or inf), video files present
+   and as long as the episode. Every video is decoded (PyAV, frames
    counted, no pixel conversion): it must decode to the end, and each frame LeRobotDataset will
    ask for (the episode's ``from_timestamp`` plus the frame's ``timestamp``) must be there within
    LeRobot's tolerance, with the episode's number of frames and the feature's size;
@@ -120,6 +126,8 @@ RESTORABLE_FIELDS = ("platform", "type", "instance", "gripper_description")
 
 #: LeRobotDataset's default ``tolerance_s``: how far a decoded frame may be from the asked timestamp
 VIDEO_TOLERANCE_S = 1e-4
+#: LeRobot's task list, read with info.json, stats.json and the episodes table
+TASKS_PATH = "meta/tasks.parquet"
 
 
 def validate_dataset(
@@ -165,6 +173,7 @@ def validate_dataset(
         rep.add("meta/info.json", f"codebase_version is {info.get('codebase_version')!r}, expected 'v3.0'")
 
     episodes = _check_episodes_table(root, info, rep)
+    num_tasks = _check_tasks(root, info, rep)
     _check_features(features, miga, rep)
     if miga is not None:
         _check_miga_info(miga, vocab, taxonomy, rep)
@@ -172,7 +181,7 @@ def validate_dataset(
         _check_episode_metadata(episodes, vocab, miga or {}, rep)
     frame_cols = None
     if check_data and episodes is not None:
-        frame_cols = _check_data(root, info, episodes, rep, progress)
+        frame_cols = _check_data(root, info, episodes, rep, progress, num_tasks)
         if frame_cols is not None and vocab["vocabulary"] is not None:
             _check_frames(frame_cols, episodes, vocab, miga or {}, rep)
         _check_videos(
@@ -264,6 +273,41 @@ def _check_episodes_table(root: Path, info: dict, rep: _Report) -> list[dict] | 
         if not r.get("tasks"):
             rep.add(f"meta/episodes episode {e}", "no task (language instruction)")
     return rows
+
+
+def _check_tasks(root: Path, info: dict, rep: _Report) -> int | None:
+    """``meta/tasks.parquet``, which LeRobotDatasetMetadata reads with info.json and the episodes
+    table: the number of tasks, or None when it cannot be used."""
+    where = TASKS_PATH
+    path = root / TASKS_PATH
+    if not path.is_file():
+        rep.add(
+            where,
+            "missing (LeRobotDataset reads the tasks with the rest of meta/: without them it tries to "
+            "download the dataset's metadata from the hub, and fails)",
+        )
+        return None
+    try:
+        if "task_index" not in pq.read_schema(path).names:
+            rep.add(where, "no 'task_index' column")
+            return None
+        ti = pq.read_table(path, columns=["task_index"]).column("task_index").to_numpy()
+    except Exception as err:
+        rep.add(where, f"unreadable parquet ({' '.join(str(err).split())})")
+        return None
+    if not np.array_equal(ti, np.arange(len(ti))):
+        # LeRobot takes a frame's task from row task_index (tasks.iloc[task_index]), not by value
+        rep.add(
+            where,
+            f"task_index is {ti[:10].tolist()}, not 0..{len(ti) - 1} in row order (LeRobot reads a frame's "
+            "task from row task_index, so frames would get another task)",
+        )
+    if info.get("total_tasks") != len(ti):
+        rep.add(
+            "meta/info.json",
+            f"total_tasks is {info.get('total_tasks')} but meta/tasks.parquet has {len(ti)} row(s)",
+        )
+    return len(ti)
 
 
 def _check_features(features: dict, miga: dict | None, rep: _Report) -> None:
@@ -493,8 +537,15 @@ def _check_episode_metadata(episodes: list[dict], record: dict[str, Any], miga: 
 
 
 def _check_data(
-    root: Path, info: dict, episodes: list[dict], rep: _Report, progress: bool = False
+    root: Path,
+    info: dict,
+    episodes: list[dict],
+    rep: _Report,
+    progress: bool = False,
+    num_tasks: int | None = None,
 ) -> dict[str, np.ndarray] | None:
+    """Read the frame columns of every data file, in LeRobot's order (files sorted, rows as stored),
+    and check what LeRobotDataset relies on when it indexes them (see :func:`_check_frame_layout`)."""
     from tqdm import tqdm
 
     files = data_files(root)
@@ -502,8 +553,14 @@ def _check_data(
         rep.add("data", "no data parquet file")
         return None
     features = info.get("features", {})
-    wanted = [k for k in features if features[k].get("dtype") not in ("video", "image", "string")]
+    # LeRobot loads the data files with exactly the non-video features as their schema
+    # (Dataset.from_parquet(features=...)): an extra column fails the load, a missing one reads as None
+    declared = [k for k, ft in features.items() if ft.get("dtype") != "video"]
+    wanted = [k for k in declared if features[k].get("dtype") not in ("image", "string")]
     cols: dict[str, list[np.ndarray]] = {k: [] for k in wanted}
+    row_file: list[np.ndarray] = []
+    rels: list[str] = []
+    complete = True
     for path in tqdm(files, desc="miga-validate: data files", unit="file", disable=not progress):
         rel = str(path.relative_to(root))
         try:
@@ -511,19 +568,33 @@ def _check_data(
         except Exception as err:
             rep.add(rel, f"unreadable parquet ({err})")
             return None
-        missing = [k for k in wanted if k not in names]
+        missing = [k for k in declared if k not in names]
+        extra = [c for c in names if c not in declared]
         if missing:
-            rep.add(rel, f"missing column(s) {missing} declared in meta/info.json")
-            return None
+            rep.add(
+                rel,
+                f"missing column(s) {missing} declared in meta/info.json (LeRobotDataset reads them as None)",
+                kind="datacols missing",
+            )
+            complete = False
+        if extra:
+            rep.add(
+                rel,
+                f"column(s) {extra} not among the features of meta/info.json (LeRobotDataset cannot load "
+                "the data: its column names don't match the features); drop them, or declare them as "
+                "features",
+                kind="datacols extra",
+            )
+        if missing:
+            continue  # the other files are still checked for columns; the frames need every column
         table = pq.read_table(path, columns=wanted)
         for k in wanted:
             cols[k].append(column_to_numpy(table.column(k)))
+        row_file.append(np.full(table.num_rows, len(rels), dtype=np.int32))
+        rels.append(rel)
+    if not complete:
+        return None
     out = {k: np.concatenate(v) for k, v in cols.items()}
-    order = np.argsort(out["index"], kind="stable") if "index" in out else None
-    if order is not None:
-        out = {k: v[order] for k, v in out.items()}
-        if not np.array_equal(out["index"], np.arange(len(out["index"]))):
-            rep.add("data", f"frame 'index' column is not 0..{len(out['index']) - 1} exactly once")
     _check_finite(out, rep)
     ep = out.get("episode_index")
     if ep is not None:
@@ -540,7 +611,148 @@ def _check_data(
                     f"data episode {e}",
                     f"{n} frames in the data but length {r.get('length')} in meta/episodes",
                 )
+        _check_frame_layout(out, np.concatenate(row_file), rels, info, episodes, num_tasks, rep)
     return out
+
+
+def _check_frame_layout(
+    cols: dict[str, np.ndarray],
+    row_file: np.ndarray,
+    rels: list[str],
+    info: dict,
+    episodes: list[dict],
+    num_tasks: int | None,
+    rep: _Report,
+) -> None:
+    """LeRobot's bookkeeping columns, which it trusts rather than checks.
+
+    LeRobotDataset reads the data rows by position (files sorted, rows as stored): ``index`` and
+    the episodes table's ``dataset_from_index`` / ``dataset_to_index`` are positions there (delta
+    timestamps are queried by them), a frame's video is decoded at its episode's ``from_timestamp``
+    plus its ``timestamp``, and its task is ``tasks.parquet``'s row ``task_index``. A wrong value is
+    no error to LeRobot: it returns another frame, another episode's video frames, or fails
+    mid-training. Problems are named by data file, episode and frame (the frame's position in its
+    episode), one line per episode and kind with a count. Vectorised over all frames: only the
+    episodes with a problem are looked at one by one (datasets have thousands of episodes).
+    """
+    ep = cols["episode_index"].astype(np.int64)
+    n = len(ep)
+    if n == 0:
+        return
+    order = np.argsort(ep, kind="stable")  # rows grouped by episode, in data order inside each
+    starts = np.flatnonzero(np.r_[True, ep[order][1:] != ep[order][:-1]])
+    lengths = np.diff(np.r_[starts, n])
+    group = np.empty(n, np.int64)  # each row's episode group (0..G-1, by episode index)
+    group[order] = np.repeat(np.arange(len(starts)), lengths)
+    pos = np.empty(n, np.int64)  # each row's position within its episode
+    pos[order] = np.arange(n) - np.repeat(starts, lengths)
+    first, last = order[starts], order[starts + lengths - 1]
+
+    def where(i: int) -> str:
+        return f"{rels[row_file[i]]} episode {int(ep[i])} frame {int(pos[i])}"
+
+    def first_bad(mask: np.ndarray) -> list[tuple[int, int]]:
+        """(first bad row, number of bad rows) of each episode with a bad row, by episode."""
+        bad = order[mask[order]]  # grouped by episode, in data order inside each
+        if not len(bad):
+            return []
+        _, at, count = np.unique(group[bad], return_index=True, return_counts=True)
+        return list(zip(bad[at].tolist(), count.tolist(), strict=True))
+
+    index = cols.get("index")
+    if index is not None:
+        bad = np.flatnonzero(index.astype(np.int64) != np.arange(n))
+        if len(bad):
+            i = int(bad[0])
+            rep.add(
+                where(i),
+                f"index is {int(index[i])}, expected {i} (its row in the data: LeRobot looks frames up by "
+                f"position, so 'index' must run 0..{n - 1} in file order); {len(bad)} frame(s) in all "
+                "are off",
+            )
+    by_ep = {r.get("episode_index"): r for r in episodes}
+    for g, (i, j) in enumerate(zip(first.tolist(), last.tolist(), strict=True)):
+        e, length, r = int(ep[i]), int(lengths[g]), by_ep.get(int(ep[i]))
+        at = f"{rels[row_file[i]]} episode {e}"
+        if r is None:
+            rep.add(
+                where(i),
+                f"{length} frame(s) of an episode that meta/episodes does not have",
+                kind="layout unknown episode",
+            )
+        elif j - i + 1 != length:
+            rep.add(
+                at,
+                f"its frames are not contiguous in the data (rows {i}..{j} mix in other episodes' "
+                "frames); LeRobot reads an episode as one run of rows",
+                kind="layout contiguous",
+            )
+        elif length == r.get("length") and (i, j + 1) != (
+            r.get("dataset_from_index"),
+            r.get("dataset_to_index"),
+        ):
+            rep.add(
+                at,
+                f"its frames are rows [{i}, {j + 1}) of the data but meta/episodes gives "
+                f"dataset_from_index/dataset_to_index [{r.get('dataset_from_index')}, "
+                f"{r.get('dataset_to_index')}) (LeRobot would read another episode's frames)",
+                kind="layout range",
+            )
+    fi = cols.get("frame_index")
+    if fi is not None:
+        fi = fi.astype(np.int64).reshape(-1)
+        for i, count in first_bad(fi != pos):
+            g = int(group[i])
+            length = int(lengths[g])
+            mine = fi[order[starts[g] : starts[g] + length]]
+            dup = " (a duplicate)" if np.count_nonzero(mine == fi[i]) > 1 else ""
+            rep.add(
+                where(i),
+                f"frame_index is {int(fi[i])}{dup}, expected {int(pos[i])}: an episode's frame_index must "
+                f"run 0..{length - 1} in order (wrong in {count} of its {length} frames)",
+                kind="layout frame_index",
+            )
+    ts, fps = cols.get("timestamp"), float(info.get("fps") or 0)
+    if ts is not None and fps > 0:
+        ts = ts.astype(np.float64).reshape(-1)
+        expected = pos / fps
+        # a float32 timestamp is only as exact as its rounding: allow that on top of LeRobot's tolerance
+        tol = VIDEO_TOLERANCE_S + np.spacing(np.abs(expected).astype(np.float32)).astype(np.float64)
+        off = ts - expected
+        for i, count in first_bad(np.abs(off) > tol):
+            g = int(group[i])
+            length = int(lengths[g])
+            mine = order[starts[g] : starts[g] + length]
+            if count == length and np.ptp(off[mine]) <= 2 * tol[mine].max():
+                how = (
+                    f"all by {off[i]:+.4f} s: LeRobotDataset would return the video frames of another "
+                    "time, or of the next episode"
+                )
+            elif np.any(np.diff(ts[mine]) <= 0):
+                how = (
+                    "and the timestamps are out of order: LeRobotDataset would return these frames' "
+                    "video out of order"
+                )
+            else:
+                how = "LeRobotDataset would return the video frames of another time"
+            rep.add(
+                where(i),
+                f"timestamp is {ts[i]:.4f} s, expected frame_index / fps = {int(pos[i])} / {fps:g} = "
+                f"{expected[i]:.4f} s (LeRobot's tolerance: {VIDEO_TOLERANCE_S:g} s); {count} of the "
+                f"episode's {length} timestamps are off, {how}",
+                kind="layout timestamp",
+            )
+    ti = cols.get("task_index")
+    if ti is not None and num_tasks is not None:
+        ti = ti.astype(np.int64).reshape(-1)
+        for i, count in first_bad((ti < 0) | (ti >= num_tasks)):
+            rep.add(
+                where(i),
+                f"task_index {int(ti[i])} has no row in meta/tasks.parquet (task_index 0..{num_tasks - 1}); "
+                f"LeRobotDataset raises IndexError on this frame ({count} of the episode's "
+                f"{int(lengths[group[i]])} frames have no task)",
+                kind="layout task_index",
+            )
 
 
 def _check_finite(cols: dict[str, np.ndarray], rep: _Report) -> None:
@@ -827,7 +1039,11 @@ def _check_stats(
     root: Path, info: dict, episodes: list[dict] | None, cols: dict | None, rep: _Report
 ) -> None:
     features = info.get("features", {})
-    stats = _load_json(root / "meta" / "stats.json", rep)
+    stats = _load_json(
+        root / "meta" / "stats.json",
+        rep,
+        hint="LeRobotDataset loads without it, but lerobot-train takes the normalisation statistics from it",
+    )
     keys = [k for k, ft in features.items() if ft.get("dtype") not in ("string", "language")]
     if stats is not None:
         for key in keys:

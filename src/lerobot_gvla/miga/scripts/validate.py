@@ -2,7 +2,11 @@
 
 Exit 0 when valid, 1 when problems were found (each listed with where it is), 2 on unusable input
 (no dataset at the folder, a bad ``MIGA_TAXONOMY_PATH``). Every video is decoded unless
-``--quick=true``. An in-place update a kill interrupted (``miga-tag``, ``miga-repair``) is completed
+``--quick=true``; the parquet checks run either way: every meta file LeRobot reads (info.json,
+tasks.parquet, the episodes table, stats.json), the data files' columns against the features, and
+the columns LeRobotDataset indexes by without checking them (``index`` and the episodes' frame
+ranges, ``frame_index``, ``timestamp`` against ``frame_index / fps``, ``task_index`` against
+tasks.parquet). An in-place update a kill interrupted (``miga-tag``, ``miga-repair``) is completed
 or undone first.
 """
 
@@ -22,9 +26,11 @@ class ValidateConfig:
     repo_id: str = ""
     # dataset folder (default: $HF_LEROBOT_HOME/<repo_id>, pulled from the hub id or folder repo_id if absent)
     root: Path | None = None
-    # also read every data file (frame indices, sub-steps, finite values, statistics against the data)
+    # also read every data file (columns against the features; index, frame_index, timestamp and
+    # task_index as LeRobot indexes by them; sub-steps, finite values, statistics against the data)
     check_data: bool = True
-    # skip decoding the videos (frame counts and timestamps are then checked from the metadata only)
+    # skip decoding the videos (frame counts and timestamps are then checked from the metadata and
+    # the data files only; the data files are still read)
     quick: bool = False
 
 
