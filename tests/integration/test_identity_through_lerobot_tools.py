@@ -179,6 +179,9 @@ def test_tagged_recordings_merged_by_lerobot_keep_their_grippers(tmp_path):
             f"--root={root}",
             f"--platform={platform}",
             f"--gripper={gripper}",
+            # unnamed 8-D / 7-D vectors: miga-tag needs their layout declared
+            "--state_layout=miga_eef8",
+            "--action_layout=miga_eef_delta7",
         )
         names = {"platform": platform, "type": tax.type_of(gripper), "instance": gripper}
         sources.append((repo_id, root, names))

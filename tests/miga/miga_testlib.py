@@ -71,10 +71,16 @@ def make_plain_dataset(
     state_dim: int = 8,
     action_dim: int = 7,
     images: bool = False,
+    named: bool = True,
 ) -> Path:
     """A user's own LeRobotDataset (no MiGA metadata): one RGB camera (a video, or images in the
-    parquet files), an 8-D state and a 7-D action by default."""
+    parquet files), an 8-D state and a 7-D action by default.
+
+    ``named``: an 8-D state / 7-D action carry the MiGA eef names (miga-tag refuses them unnamed:
+    their layout cannot be known); other sizes, or ``named=False``, are unnamed."""
     from lerobot.datasets import LeRobotDataset
+
+    from lerobot_gvla.miga.schema import ACTION_NAMES, STATE_NAMES
 
     feats = {
         "observation.images.front": {
@@ -82,8 +88,16 @@ def make_plain_dataset(
             "shape": (IMAGE_SIZE, IMAGE_SIZE, 3),
             "names": ["height", "width", "channels"],
         },
-        "observation.state": {"dtype": "float32", "shape": (state_dim,), "names": None},
-        "action": {"dtype": "float32", "shape": (action_dim,), "names": None},
+        "observation.state": {
+            "dtype": "float32",
+            "shape": (state_dim,),
+            "names": list(STATE_NAMES) if named and state_dim == len(STATE_NAMES) else None,
+        },
+        "action": {
+            "dtype": "float32",
+            "shape": (action_dim,),
+            "names": list(ACTION_NAMES) if named and action_dim == len(ACTION_NAMES) else None,
+        },
     }
     rng = np.random.default_rng(seed)
     ds = LeRobotDataset.create(

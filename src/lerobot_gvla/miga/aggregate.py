@@ -11,14 +11,21 @@ them by name: the merged vocabulary lists every name (taxonomy order, then names
 lacks), each source whose vocabulary differs is staged as a copy with its index columns, their
 statistics and its features' ``names`` rewritten (videos linked, not copied), and LeRobot
 aggregates the staged copies. The result is renamed into place.
+
+A dataset given twice (the same folder under two spellings, or a copy of it: the same frames) is
+refused before any work: the merge would hold each of its episodes twice. A full disk is reported
+as such, naming the output folder, and the staging folder is removed.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
 import logging
 import os
 import shutil
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -66,6 +73,52 @@ def _as_sources(sources: Sequence[Source | str | os.PathLike]) -> list[Source]:
             p = Path(s)
             out.append((p.name, p))
     return out
+
+
+#: what a full disk says, whatever wraps it (a ``shutil.Error`` list, PyAV, pyarrow)
+_NO_SPACE_TEXTS = (os.strerror(errno.ENOSPC), os.strerror(errno.EDQUOT))
+
+
+def is_out_of_space(err: BaseException | None) -> bool:
+    """Whether ``err`` (or what it wraps) means the disk or the quota is full."""
+    for _ in range(8):  # the exception, its cause / context, ...: a short chain
+        if err is None:
+            return False
+        if isinstance(err, OSError) and err.errno in (errno.ENOSPC, errno.EDQUOT):
+            return True
+        # also copytree's shutil.Error: its text lists (src, dst, why) for every file that failed
+        if any(t in str(err) for t in _NO_SPACE_TEXTS):
+            return True
+        err = err.__cause__ or err.__context__
+    return False
+
+
+def human_size(n: float) -> str:
+    """``1.5 GB``: a byte count for a message."""
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if n < 1000 or unit == "TB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000
+    return f"{n:.1f} TB"  # pragma: no cover - the loop returns
+
+
+def tree_size(folders: Sequence[Path]) -> int:
+    """Bytes of the files under ``folders`` (following the links a staged source has)."""
+    total = 0
+    for folder in folders:
+        for dirpath, _, files in os.walk(folder, followlinks=True):
+            for name in files:
+                with contextlib.suppress(OSError):  # a file removed meanwhile: not counted
+                    total += os.stat(os.path.join(dirpath, name)).st_size
+    return total
+
+
+def free_space(folder: Path) -> str:
+    """The free space of the file system holding ``folder``, for a message."""
+    try:
+        return human_size(shutil.disk_usage(folder).free)
+    except OSError:
+        return "unknown"
 
 
 def _vocab_of(info: MigaInfo) -> dict[str, list[str]]:
@@ -178,6 +231,76 @@ def check_layouts(sources: Sequence[Source], infos: Sequence[MigaInfo]) -> None:
         )
 
 
+#: per-episode statistics that identify an episode's frames: a copy of a dataset keeps them, and so
+#: does a copy rewritten by a tool (retagged, merged, pulled), while two recordings or two
+#: generated episodes of different seeds never share them all
+FINGERPRINT_STATS = tuple(
+    f"stats/{key}/{stat}" for key in (STATE_KEY, ACTION_KEY) for stat in ("mean", "min", "max")
+)
+
+
+def episode_fingerprints(root: Path) -> list[tuple]:
+    """One fingerprint per episode of ``root`` (length, tasks, state / action statistics), read from
+    the episodes table only; empty when the table lacks those statistics (nothing can be told)."""
+    out: list[tuple] = []
+    for path in episode_files(root):
+        names = set(read_parquet_schema(path).names)
+        if not {"length", "tasks", *FINGERPRINT_STATS} <= names:
+            return []
+        for row in read_parquet(path, columns=["length", "tasks", *FINGERPRINT_STATS]).to_pylist():
+            # 7 significant digits: the float32 statistics survive a rewrite (e.g. float32 -> float64)
+            stats = tuple(tuple(f"{float(v):.7g}" for v in row[c] or ()) for c in FINGERPRINT_STATS)
+            out.append((row["length"], tuple(row["tasks"] or ()), *stats))
+    return out
+
+
+def check_distinct_sources(sources: Sequence[Source]) -> None:
+    """Refuse a dataset given twice: one folder under two spellings (``A``, ``./A``, a link to it)
+    or a copy of it (every episode of one source has the frames of an episode of another).
+
+    A partial overlap (some episodes in common) is only logged: sources may legitimately share a
+    few episodes (e.g. a hand-made subset), but a whole dataset twice is always a mistake.
+    """
+    # each source as "source <n> (<path as given>)": two spellings of one folder may print alike
+    label = [f"source {n} ({root})" for n, (_, root) in enumerate(sources, 1)]
+    seen: dict[Path, int] = {}
+    for n, (_, root) in enumerate(sources):
+        real = Path(os.path.realpath(root))
+        if real in seen:
+            raise MigaFormatError(
+                f"--sources names one dataset twice: {label[seen[real]]} and {label[n]} are the same folder "
+                f"({real}); the merge would hold each of its episodes twice; give each dataset once"
+            )
+        seen[real] = n
+    prints = [Counter(episode_fingerprints(root)) for _, root in sources]
+    for j, fb in enumerate(prints):
+        for i, fa in enumerate(prints[:j]):
+            if not fa or not fb:
+                continue
+            shared = sum((fa & fb).values())
+            if not shared:
+                continue
+            a, b, n_a, n_b = label[i], label[j], sum(fa.values()), sum(fb.values())
+            if fa == fb:
+                what = f"{b} holds the same {n_b} episodes as {a} (the same frames: a copy of it)"
+            elif shared == n_b:
+                what = f"every episode of {b} ({n_b}) is also in {a} (the same frames)"
+            elif shared == n_a:
+                what = f"every episode of {a} ({n_a}) is also in {b} (the same frames)"
+            else:
+                logger.warning(
+                    "%s and %s share %d episode(s) with the same frames; the merge holds them twice",
+                    a,
+                    b,
+                    shared,
+                )
+                continue
+            raise MigaFormatError(
+                f"--sources names one dataset twice: {what}; the merge would hold those episodes twice; "
+                "give each dataset once"
+            )
+
+
 def check_compatible(sources: Sequence[Source]) -> list[dict[str, Any]]:
     """LeRobot's aggregation preconditions, as clear errors naming the offending source.
 
@@ -244,6 +367,7 @@ def aggregate_miga(
     infos = [read_miga_info(r) for _, r in srcs]
     check_layouts(srcs, infos)
     check_compatible(srcs)
+    check_distinct_sources(srcs)
     merged, remaps = merge_infos(infos, taxonomy)
     ensure_writable_parent(root)
     merged.provenance = dict(provenance or {})
@@ -282,8 +406,18 @@ def aggregate_miga(
         if root.exists():
             raise MigaFormatError(f"output folder {root} appeared while merging; not overwriting it")
         os.rename(staging, root)
-    except BaseException:
+    except BaseException as err:
         shutil.rmtree(staging, ignore_errors=True)
+        if is_out_of_space(err):
+            # the OSError names the file being copied, i.e. a source file: name what could not be
+            # written instead, and what it would take
+            need = tree_size([src / sub for _, src in srcs for sub in ("meta", "data", "videos")])
+            raise MigaFormatError(
+                f"--root {root}: no space left on the device to write the merged dataset (its sources hold "
+                f"{human_size(need)}, {free_space(root.absolute().parent)} free in {root.absolute().parent}); "
+                f"nothing was written (the partial copy {staging.name} was removed); free some space there "
+                "or choose a --root on another disk, and re-run"
+            ) from err
         raise
     finally:
         for stage in staged:

@@ -73,6 +73,8 @@ def load_gripper_map(
     else:
         where = str(path_or_dict)
         p = Path(path_or_dict)
+        if p.is_dir():
+            raise MigaFormatError(f"--gripper_map {p} is a folder, not a JSON file mapping each gripper_id")
         if not p.is_file():
             raise MigaFormatError(f"--gripper_map {p} does not exist")
         try:
@@ -126,6 +128,15 @@ class PublishedDataset:
     def __init__(self, root: str | os.PathLike) -> None:
         self.root = Path(root)
         info_path = self.root / "meta" / "info.json"
+        if self.root.exists() and not self.root.is_dir():
+            # a file (e.g. meta/info.json or a parquet file itself): say so, and which folder holds it
+            hint = ""
+            if self.root.name == "info.json" and self.root.parent.name == "meta":
+                hint = f" (this one is the metadata of --src_root={self.root.parent.parent})"
+            raise MigaFormatError(
+                f"--src_root {self.root} is a file, not a dataset folder; give the folder of the dataset, "
+                f"the one holding meta/info.json and data/{hint}"
+            )
         if not self.root.is_dir():
             raise MigaFormatError(f"--src_root {self.root} does not exist")
         if not info_path.is_file():
