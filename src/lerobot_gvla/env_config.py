@@ -33,6 +33,18 @@ from .benchmark.protocol import cell_name
 from .vocabulary import DECLARED_VOCABULARY_KEY, GripperVocabularyError, check_vocabulary_layout
 
 CATEGORY_SELECTORS = ("flat", "stacked", "constrained", "semantic")
+#: smallest --env.image_size: the envs' own (miga_envs.env.IMAGE_SIZE_RANGE; not imported here, so
+#: that parsing the flags does not import MuJoCo)
+IMAGE_SIZE_MIN = 16
+#: largest --env.image_size (the envs render up to 2048): lerobot-eval keeps the front frame of every
+#: step of up to 10 rendered episodes (its max_episodes_rendered) until their videos are written, then
+#: stacks them into one more copy. At 512 px a frame is 0.79 MB, so a 300-step episode (the longest
+#: task limit) of 10 rendered envs holds 2.4 GB (4.7 GB while stacked); 1024 px would hold 9.4 GB
+#: (19 GB), 2048 px 38 GB (75 GB): more than a workstation has
+IMAGE_SIZE_MAX = 512
+#: largest --env.episode_length: 500 s at 20 Hz, over 30x the longest task's limit (300 steps); the same
+#: video frames (10 rendered envs x 49 KB a step at 128 px) already reach 4.9 GB there
+EPISODE_LENGTH_MAX = 10_000
 #: the flat observation keys of the wrapped env ("gripper.<level>"), before LeRobot's "observation." prefix
 FLAT_GRIPPER_KEYS = {level: GRIPPER_KEYS[level].removeprefix("observation.") for level in GRIPPER_LEVELS}
 
@@ -171,14 +183,15 @@ class MigaEnvConfig(EnvConfig):
     # Control steps per second: 20, the envs' fixed control rate. LeRobot reads it (e.g. as the
     # frame rate of videos it logs); another value does not change the simulation
     fps: int = 20
-    # Side in pixels of the square front and wrist camera images
+    # Side in pixels of the square front and wrist camera images: 16 to 512 (the frames lerobot-eval
+    # keeps for its videos grow with its square)
     image_size: int = 128
     # rgb (front and wrist cameras plus state) or state (no cameras: nothing is rendered). rgbd is
     # refused: lerobot-eval keeps only the pixels cameras, so depth would reach no policy
     obs_type: str = "rgb"
     # What env.render() returns: rgb_array (the front camera image, for lerobot-eval's videos)
     render_mode: str = "rgb_array"
-    # Control steps after which an episode is cut short; unset: each task's own step limit
+    # Control steps after which an episode is cut short (1 to 10000); unset: each task's own step limit
     episode_length: int | None = None
     # true: reset each episode with the benchmark protocol's seed of its cell (disjoint from every
     # seed miga-generate uses); false: lerobot-eval's own seeds, unchanged
@@ -191,7 +204,8 @@ class MigaEnvConfig(EnvConfig):
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     # Filled in with features: each env feature's policy key (agent_pos -> observation.state, ...)
     features_map: dict[str, str] = field(default_factory=dict)
-    # Cells lerobot-eval evaluates at once, in threads (1: one after the other, each closed first)
+    # Cells lerobot-eval evaluates at once, in threads (1 or more; 1: one after the other, each closed
+    # first)
     max_parallel_tasks: int = 1
     # true: skip gymnasium's passive env checker on every env; false: run it (slower)
     disable_env_checker: bool = True
@@ -206,19 +220,20 @@ class MigaEnvConfig(EnvConfig):
     async_min_envs: int = 4
 
     def __post_init__(self) -> None:
+        self._check_numbers()
         if self.obs_type not in ("rgb", "rgbd", "state"):
             raise MigaEnvConfigError(f"--env.obs_type must be one of rgb, rgbd, state; got {self.obs_type!r}")
+        if self.render_mode != "rgb_array":  # else refused only when the first env is built
+            raise MigaEnvConfigError(
+                f"--env.render_mode={self.render_mode!r}: must be rgb_array (the front camera image, for "
+                "lerobot-eval's videos), the envs' only render mode"
+            )
         if self.obs_type == "rgbd":
             raise MigaEnvConfigError(
                 "--env.obs_type=rgbd is not supported by lerobot-eval: its observation path "
                 "(lerobot.envs.utils.preprocess_observation) keeps only the 'pixels' cameras, so depth "
                 "would silently reach no policy; use --env.obs_type=rgb (front and wrist cameras + state) "
                 "or --env.obs_type=state (MiGA datasets keep depth as observation.images.<camera>_depth)"
-            )
-        if self.async_min_envs < 1:
-            raise MigaEnvConfigError(
-                f"--env.async_min_envs={self.async_min_envs}: give 1 or more (1: worker processes for any "
-                "batch above 1)"
             )
         tax = default_taxonomy()
         for name in self.grippers:
@@ -247,6 +262,44 @@ class MigaEnvConfig(EnvConfig):
             for cam in ("front", "wrist"):
                 self.features[f"pixels/{cam}"] = PolicyFeature(type=FeatureType.VISUAL, shape=(size, size, 3))
                 self.features_map[f"pixels/{cam}"] = f"{OBS_IMAGES}.{cam}"
+
+    def _check_numbers(self) -> None:
+        """Refuse a numeric ``--env.*`` value outside its range, naming the flag and the range.
+
+        Checked first, before the taxonomy or any task is read: ``--env.episode_length=0`` would
+        otherwise silently mean "each task's own limit", a negative one fail inside gymnasium when the
+        first env is built, and a huge ``--env.image_size`` end deep in the renderer.
+        """
+
+        def whole(value: Any) -> bool:  # bool is an int to Python; "true" is no count
+            return isinstance(value, int) and not isinstance(value, bool)
+
+        def refuse(flag: str, valid: str) -> MigaEnvConfigError:
+            return MigaEnvConfigError(f"--env.{flag}={getattr(self, flag)!r}: must be {valid}")
+
+        if not whole(self.image_size) or not IMAGE_SIZE_MIN <= self.image_size <= IMAGE_SIZE_MAX:
+            raise refuse(
+                "image_size",
+                f"an integer in [{IMAGE_SIZE_MIN}, {IMAGE_SIZE_MAX}] (pixels per side of the square camera "
+                f"images, e.g. 128; above {IMAGE_SIZE_MAX} the frames lerobot-eval keeps for its videos "
+                "outgrow memory)",
+            )
+        length = self.episode_length
+        if length is not None and (not whole(length) or not 1 <= length <= EPISODE_LENGTH_MAX):
+            raise refuse(
+                "episode_length",
+                f"an integer in [1, {EPISODE_LENGTH_MAX}] (control steps after which an episode is cut "
+                "short), or unset (each task's own step limit)",
+            )
+        if not whole(self.fps) or self.fps < 1:
+            raise refuse("fps", "an integer >= 1 (e.g. 20, the envs' control rate)")
+        if not whole(self.max_parallel_tasks) or self.max_parallel_tasks < 1:
+            raise refuse("max_parallel_tasks", "an integer >= 1 (1: one cell after the other)")
+        if not whole(self.async_min_envs) or self.async_min_envs < 1:
+            raise MigaEnvConfigError(
+                f"--env.async_min_envs={self.async_min_envs!r}: give 1 or more (1: worker processes for any "
+                "batch above 1)"
+            )
 
     @property
     def package_name(self) -> str:

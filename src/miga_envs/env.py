@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from miga_envs.control import ACTION_HIGH, ACTION_LOW, DiffIKController, IKConfig, mat_to_axis_angle
-from miga_envs.errors import InvalidActionError, ResetNeededError
+from miga_envs.errors import InvalidActionError, InvalidEnvArgumentError, ResetNeededError
 from miga_envs.grippers import Gripper, SuctionCup, make_gripper
 from miga_envs.grippers._servo import ServoGripper
 from miga_envs.registration import get_task_class
@@ -19,6 +19,7 @@ from miga_envs.rendering import RGBDRenderer
 from miga_envs.robots import ARMS, check_gripper_fit, make_arm
 from miga_envs.scene import CAMERAS, DEPTH_FAR, build_scene
 from miga_envs.tasks.base import LiftHoldTask, Task
+from miga_envs.tasks.helpers import CONTACT_SOLREF
 from miga_taxonomy import TaxonomyError, default_taxonomy
 from miga_taxonomy.keys import EEF_DELTA_ACTION_NAMES, EEF_STATE_NAMES, ENV_GRIPPER_KEY, GRIPPER_LEVELS
 
@@ -62,6 +63,130 @@ _VALID_ACTION = (
 def _short(value: Any, limit: int = 80) -> str:
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+#: valid side (pixels) of the square camera images
+IMAGE_SIZE_RANGE = (16, 2048)
+#: valid physics step (seconds). Above the top, MuJoCo silently raises every contact time constant
+#: to two physics steps, so the stiffest contacts the tasks are tuned for (CONTACT_SOLREF's 5 ms)
+#: would go soft; below the bottom a 20 Hz control step would run over 500 physics steps (20x the
+#: default's cost) for an accuracy no task needs
+TIMESTEP_RANGE = (1e-4, CONTACT_SOLREF[0] / 2)
+#: slowest control rate (Hz): the action's per-step bounds (5 cm, 0.3 rad) and the joint-velocity
+#: bound are applied per control step, so a slower rate moves the arm in ever longer jumps, and a
+#: step at a tiny rate would run millions of physics steps (the fastest rate is 1 / timestep)
+MIN_CONTROL_FREQ = 1.0
+#: most zero-action control steps a reset may run: 50 s of settling at 20 Hz; more makes every
+#: reset take minutes (and hides a scene that never comes to rest)
+MAX_SETTLE_STEPS = 1000
+#: IKConfig field -> (low, high, low included, integer, what it is): the controller's valid ranges
+_IK_RANGES: dict[str, tuple[float, float, bool, bool, str]] = {
+    "damping": (0.0, 1.0, False, False, "damped-least-squares lambda, e.g. 0.03; 0 is singular"),
+    "iterations": (1, 100, True, True, "Gauss-Newton iterations per control step, e.g. 3"),
+    "rot_weight": (0.0, 10.0, True, False, "metres per radian of orientation error, e.g. 0.5"),
+    "nullspace_gain": (0.0, 1.0, True, False, "pull toward the home posture, e.g. 0.2"),
+    "max_joint_step": (0.0, np.pi, False, False, "radians per control step, e.g. 0.35"),
+    "limit_margin": (0.0, 0.5, True, False, "radians kept away from the joint limits, e.g. 0.03"),
+}
+
+
+def _shown(value: Any) -> str:
+    """``value`` as an error message writes it (a numpy scalar as its plain number)."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    return _short(value, 40)
+
+
+def _is_real(value: Any) -> bool:
+    """A real number (Python or numpy int / float), not a bool (``True`` is an int to Python)."""
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
+        value, bool | np.bool_
+    )
+
+
+def _is_whole(value: Any) -> bool:
+    return isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_)
+
+
+def _in_range(value: Any, low: float, high: float, low_included: bool = True, whole: bool = False) -> bool:
+    if not (_is_whole(value) if whole else _is_real(value)) or not np.isfinite(value):
+        return False
+    return (low <= value if low_included else low < value) and value <= high
+
+
+def _interval(low: float, high: float, low_included: bool = True) -> str:
+    return f"{'[' if low_included else '('}{low:g}, {high:g}]"
+
+
+def check_env_numbers(
+    image_size: Any, control_freq: Any, timestep: Any, settle_steps: Any, ik_config: Any
+) -> int:
+    """Range-check :class:`MigaEnv`'s numeric arguments; the physics steps per control step.
+
+    Each refusal is one :class:`~miga_envs.errors.InvalidEnvArgumentError` (a ``ValueError``)
+    naming the argument, its value and the valid range, raised before anything is built: a
+    negative or zero ``timestep`` / ``control_freq`` would otherwise fill every state with NaN
+    or divide by zero, and a negative ``settle_steps`` would silently settle nothing.
+    """
+
+    def refuse(name: str, value: Any, valid: str) -> InvalidEnvArgumentError:
+        return InvalidEnvArgumentError(f"{name}={_shown(value)}: must be {valid}")
+
+    lo, hi = IMAGE_SIZE_RANGE
+    if not _in_range(image_size, lo, hi, whole=True):
+        raise refuse(
+            "image_size",
+            image_size,
+            f"an integer in [{lo}, {hi}] (pixels per side of the square camera images, e.g. 128)",
+        )
+    lo, hi = TIMESTEP_RANGE
+    if not _in_range(timestep, lo, hi):
+        raise refuse(
+            "timestep",
+            timestep,
+            f"a finite number in [{lo:g}, {hi:g}] (seconds per physics step, e.g. 0.002)",
+        )
+    top = 1.0 / float(timestep)
+    if not _in_range(control_freq, MIN_CONTROL_FREQ, np.inf):
+        raise refuse(
+            "control_freq",
+            control_freq,
+            f"a finite number >= {MIN_CONTROL_FREQ:g} (control steps per second, e.g. 20; at most "
+            f"1/timestep = {top:.10g} with timestep={_shown(timestep)})",
+        )
+    steps = 1.0 / (float(control_freq) * float(timestep))  # physics steps per control step
+    pair = f"control_freq={_shown(control_freq)} with timestep={_shown(timestep)}"
+    if steps < 1.0 - 1e-6:
+        raise InvalidEnvArgumentError(
+            f"{pair}: the control period {1.0 / float(control_freq):.6g} s is shorter than one physics "
+            f"step; valid: control_freq <= {top:.10g} (1/timestep), e.g. 20"
+        )
+    n_sub = round(steps)
+    if abs(n_sub - steps) > 1e-6 * steps:
+        below, above = int(np.floor(steps)), int(np.ceil(steps))
+        raise InvalidEnvArgumentError(
+            f"{pair}: the control period is {steps:.4g} physics steps, not a whole number; valid: "
+            f"1/timestep divided by a whole number of steps, e.g. control_freq={top / below:.10g} "
+            f"({below} steps) or {top / above:.10g} ({above} steps)"
+        )
+    if settle_steps is not None and not _in_range(settle_steps, 0, MAX_SETTLE_STEPS, whole=True):
+        raise refuse(
+            "settle_steps",
+            settle_steps,
+            f"an integer in [0, {MAX_SETTLE_STEPS}] (zero-action control steps inside reset, e.g. 5) "
+            "or None (the task's own)",
+        )
+    if ik_config is not None:
+        if not isinstance(ik_config, IKConfig):
+            raise InvalidEnvArgumentError(
+                f"ik_config={_shown(ik_config)}: must be a miga_envs.control.IKConfig or None"
+            )
+        for name, (lo, hi, low_in, whole, what) in _IK_RANGES.items():
+            value = getattr(ik_config, name)
+            if not _in_range(value, lo, hi, low_in, whole):
+                kind = "an integer" if whole else "a finite number"
+                raise refuse(f"ik_config.{name}", value, f"{kind} in {_interval(lo, hi, low_in)} ({what})")
+    return n_sub
 
 
 def action_array(action: Any, dim: int = 7) -> np.ndarray:
@@ -203,15 +328,20 @@ class MigaEnv(gym.Env):
     |---|---|---|
     | ``platform`` | ``"franka_panda"`` | arm (taxonomy platform name) |
     | ``gripper`` | ``"franka_hand"`` | gripper instance name (or a ``Gripper`` object) |
-    | ``image_size`` | 128 | square camera images (pixels) |
+    | ``image_size`` | 128 | square camera images (pixels, 16 to 2048) |
     | ``obs_type`` | ``"rgbd"`` | ``"rgbd"``, ``"rgb"`` (no depth) or ``"state"`` (renders nothing) |
     | ``render_mode`` | ``None`` | ``"rgb_array"``: ``render()`` returns the front camera image |
-    | ``control_freq`` | 20 | control steps per second (physics ``timestep`` 0.002 s) |
-    | ``settle_steps`` | task's (5) | zero-action steps inside ``reset`` |
+    | ``control_freq`` | 20 | control steps per second (>= 1; the control period is a whole number of physics steps) |
+    | ``timestep`` | 0.002 | seconds per physics step (0.0001 to 0.0025) |
+    | ``settle_steps`` | task's (5) | zero-action steps inside ``reset`` (0 to 1000) |
     | ``terminate_on_success`` | True | end the episode on success |
     | ``variant`` | ``"train"`` | object variant: ``"train"`` (training objects) or ``"novel"`` (zero-shot objects; ``Task.variant_names()``) |
     | ``task_kwargs`` | ``{}`` | options for the task's constructor |
     | ``arm_kwargs`` | ``{}`` | options for the arm (e.g. ``mesh="collision"`` for the Panda) |
+
+    A value outside its range (or a ``control_freq`` whose period is not a whole number of
+    ``timestep`` steps) raises :class:`~miga_envs.errors.InvalidEnvArgumentError` (a
+    ``ValueError``) naming the argument and the valid range, before anything is built.
 
     ## Version History
 
@@ -240,20 +370,20 @@ class MigaEnv(gym.Env):
         variant: str = "train",
     ) -> None:
         # --- validate every argument before any heavy work -------------------------------------
-        obs_type = _OBS_ALIASES.get(obs_type, obs_type)
+        obs_type = _OBS_ALIASES.get(obs_type, obs_type) if isinstance(obs_type, str) else obs_type
         if obs_type not in OBS_TYPES:
-            raise ValueError(f"unknown obs_type {obs_type!r}; valid: {', '.join(OBS_TYPES)}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"unknown render_mode {render_mode!r}; valid: {self.metadata['render_modes']} or None"
+            raise InvalidEnvArgumentError(
+                f"unknown obs_type {_shown(obs_type)}; valid: {', '.join(OBS_TYPES)}"
             )
-        if not isinstance(image_size, int | np.integer) or not 16 <= int(image_size) <= 2048:
-            raise ValueError(f"image_size must be an int in [16, 2048], got {image_size!r}")
-        n_sub = round(1.0 / (control_freq * timestep))
-        if n_sub < 1 or abs(n_sub * timestep * control_freq - 1.0) > 1e-6:
-            raise ValueError(f"control period 1/{control_freq} s is not a multiple of timestep {timestep} s")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise InvalidEnvArgumentError(
+                f"unknown render_mode {_shown(render_mode)}; valid: {self.metadata['render_modes']} or None"
+            )
+        n_sub = check_env_numbers(image_size, control_freq, timestep, settle_steps, ik_config)
         if action_layout not in ACTION_LAYOUTS:
-            raise ValueError(f"unknown action_layout {action_layout!r}; valid: {', '.join(ACTION_LAYOUTS)}")
+            raise InvalidEnvArgumentError(
+                f"unknown action_layout {_shown(action_layout)}; valid: {', '.join(ACTION_LAYOUTS)}"
+            )
         tax = default_taxonomy()
         tax.platform(platform)
         gripper_name = gripper.name if isinstance(gripper, Gripper) else gripper
@@ -264,7 +394,7 @@ class MigaEnv(gym.Env):
         task_cls.check_language()
         task_cls.check_variant(variant)  # ValueError naming the task's variants
         if task_kwargs and "variant" in task_kwargs:
-            raise ValueError("pass the object variant as `variant=`, not inside `task_kwargs`")
+            raise InvalidEnvArgumentError("pass the object variant as `variant=`, not inside `task_kwargs`")
         if platform not in ARMS:
             make_arm(platform)  # TaxonomyError: the platform has no arm model (lists those that do)
         if platform not in task_cls.supported_platforms():
@@ -294,7 +424,7 @@ class MigaEnv(gym.Env):
         self.gripper = _make_gripper(gripper)
         self.task_def: Task = task_cls(variant=variant, **(task_kwargs or {}))
         self.scene = build_scene(
-            self.arm, self.gripper, self.task_def, image_size=self.image_size, timestep=timestep
+            self.arm, self.gripper, self.task_def, image_size=self.image_size, timestep=float(timestep)
         )
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from gymnasium import error as _gym_error
 
-__all__ = ["InvalidActionError", "MigaEnvError", "ResetNeededError"]
+__all__ = ["InvalidActionError", "InvalidEnvArgumentError", "MigaEnvError", "ResetNeededError"]
 
 
 class MigaEnvError(_gym_error.Error):
@@ -23,3 +23,7 @@ class ResetNeededError(MigaEnvError, _gym_error.ResetNeeded, RuntimeError):
 
 class InvalidActionError(MigaEnvError, _gym_error.InvalidAction, ValueError):
     """An action that is not 7 finite real numbers (the simulation is left untouched)."""
+
+
+class InvalidEnvArgumentError(MigaEnvError, ValueError):
+    """A constructor argument of the env outside its valid range (refused before anything is built)."""

@@ -90,21 +90,29 @@ def _unknown(kind: str, name: str, known: Iterable[str]) -> TaxonomyError:
     return TaxonomyError(f"unknown {kind} {name!r}; known {kind}s: {', '.join(sorted(known))}")
 
 
-def _parse_entry(cls: type, name: str, entry: dict, source: str):
+def _parse_entry(section: str, name: str, entry: object, source: str):
+    """One ``[section.name]`` table of a registry file as its dataclass (``source`` names the file)."""
+    cls = _SECTIONS[section]
+    table = f"[{section}.{name}]"
     allowed = {f.name for f in fields(cls)} - {"name"}
     required = {f.name for f in fields(cls) if f.default is MISSING} - {"name"}
+    if not isinstance(entry, dict):
+        raise TaxonomyError(
+            f"{source}: {table} must be a table of fields, got {entry!r}; valid fields: {sorted(allowed)}"
+        )
     extra = set(entry) - allowed
     if extra:
         raise TaxonomyError(
-            f"{source}: {cls.__name__} {name!r} has unknown field(s) {sorted(extra)}; "
-            f"valid fields: {sorted(allowed)}"
+            f"{source}: {table} has unknown field(s) {sorted(extra)}; valid fields: {sorted(allowed)}"
         )
     missing = required - set(entry)
     if missing:
-        raise TaxonomyError(f"{source}: {cls.__name__} {name!r} is missing field(s) {sorted(missing)}")
+        raise TaxonomyError(
+            f"{source}: {table} is missing field(s) {sorted(missing)}; required fields: {sorted(required)}"
+        )
     for key, value in entry.items():
         if key in _POSITIVE and (not isinstance(value, int | float) or isinstance(value, bool) or value <= 0):
-            raise TaxonomyError(f"{source}: {name!r}.{key} must be a positive number, got {value!r}")
+            raise TaxonomyError(f"{source}: {table}.{key} must be a positive number, got {value!r}")
     if cls is GripperInstance and entry["contact"] not in CONTACT_MECHANISMS:
         raise TaxonomyError(
             f"{source}: gripper instance {name!r} has contact {entry['contact']!r}; "
@@ -214,23 +222,63 @@ class Taxonomy:
         )
 
 
-def _read_file(path: Path) -> dict[str, list]:
+#: what a registry file may hold (named by the refusal of one that is not a registry)
+_VALID_FILE = (
+    "valid: a TOML file of [platform.<name>], [gripper_type.<name>], [gripper_instance.<name>] or "
+    "[substep.<name>] tables, like the package's taxonomy.toml"
+)
+#: what MIGA_TAXONOMY_PATH may hold
+_VALID_ENV = (
+    f"valid: the path of a TOML taxonomy file, or several separated by {os.pathsep!r}, e.g. "
+    f"{ENV_VAR}=my_grippers.toml"
+)
+
+
+def _read_file(path: Path, where: str | None = None, valid: str = _VALID_FILE) -> dict[str, list]:
+    """The entries of one registry file; ``where`` names it in errors (default: its path).
+
+    Every way a file can be unusable (missing, a folder, unreadable, not UTF-8, not TOML, not a
+    registry) is a one-line :class:`TaxonomyError`, never an ``OSError``: the tools that read
+    ``MIGA_TAXONOMY_PATH`` print our errors as one line.
+    """
+    where = where or str(path)
     try:
-        raw = tomllib.loads(path.read_text())
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise TaxonomyError(f"taxonomy registry file {str(path)!r} does not exist") from None
+        raise TaxonomyError(f"{where}: the taxonomy registry file does not exist; {valid}") from None
+    except IsADirectoryError:
+        raise TaxonomyError(f"{where}: is a directory, not a TOML file; {valid}") from None
+    except UnicodeDecodeError as err:
+        raise TaxonomyError(f"{where}: not a text file ({err.reason} at byte {err.start}); {valid}") from None
+    except OSError as err:  # permission denied, an unreadable device, ...
+        raise TaxonomyError(f"{where}: cannot be read ({err.strerror or err}); {valid}") from None
     except tomllib.TOMLDecodeError as err:  # includes duplicate keys inside one file
-        raise TaxonomyError(f"{path}: not a valid TOML registry ({err})") from None
+        raise TaxonomyError(f"{where}: not a valid TOML registry ({err}); {_VALID_FILE}") from None
     extra = set(raw) - set(_SECTIONS)
     if extra:
-        raise TaxonomyError(f"{path}: unknown table(s) {sorted(extra)}; valid tables: {sorted(_SECTIONS)}")
+        raise TaxonomyError(f"{where}: unknown table(s) {sorted(extra)}; valid tables: {sorted(_SECTIONS)}")
     out: dict[str, list] = {}
-    for section, cls in _SECTIONS.items():
+    for section in _SECTIONS:
         table = raw.get(section, {})
         if not isinstance(table, dict):
-            raise TaxonomyError(f"{path}: [{section}] must be a table of named entries")
-        out[section] = [_parse_entry(cls, name, dict(entry), str(path)) for name, entry in table.items()]
+            raise TaxonomyError(f"{where}: [{section}] must be a table of named entries")
+        out[section] = [_parse_entry(section, name, entry, where) for name, entry in table.items()]
     return out
+
+
+def _sources(extra_files: Iterable[str | os.PathLike], include_default: bool, use_env: bool) -> list[tuple]:
+    """(path, how errors name it, what would be valid) of every file to load, in order."""
+    sources: list[tuple[Path, str, str]] = []
+    if include_default:
+        sources.append((DEFAULT_REGISTRY, str(DEFAULT_REGISTRY), _VALID_FILE))
+    value = os.environ.get(ENV_VAR, "") if use_env else ""
+    parts = [p for p in value.split(os.pathsep) if p]
+    for part in parts:
+        # errors name the variable as it was set, so a user sees which setting to fix
+        where = f"{ENV_VAR}={value}" if len(parts) == 1 else f"{ENV_VAR}={value} (its entry {part})"
+        sources.append((Path(part), where, _VALID_ENV))
+    sources += [(Path(p), str(p), _VALID_FILE) for p in extra_files]
+    return sources
 
 
 def load_taxonomy(
@@ -242,20 +290,27 @@ def load_taxonomy(
     """Load the package registry, then user registry files, in order.
 
     Extra files may only add names: redefining an existing name is a duplicate error, so a user
-    file can never silently change what an index meant in an existing artifact.
+    file can never silently change what an index meant in an existing artifact. An error in a file
+    that ``MIGA_TAXONOMY_PATH`` names starts with ``MIGA_TAXONOMY_PATH=<value>:``.
     """
-    paths: list[Path] = [DEFAULT_REGISTRY] if include_default else []
-    if use_env and os.environ.get(ENV_VAR):
-        paths += [Path(p) for p in os.environ[ENV_VAR].split(os.pathsep) if p]
-    paths += [Path(p) for p in extra_files]
     merged: dict[str, list] = {s: [] for s in _SECTIONS}
-    for path in paths:
-        for section, entries in _read_file(path).items():
+    origin: dict[str, str] = {}  # gripper instance -> how errors name its file
+    for path, where, valid in _sources(extra_files, include_default, use_env):
+        for section, entries in _read_file(path, where, valid).items():
             known = {e.name for e in merged[section]}
             for entry in entries:
                 if entry.name in known:
-                    raise TaxonomyError(f"{path}: duplicate {section.replace('_', ' ')} name {entry.name!r}")
+                    raise TaxonomyError(f"{where}: duplicate {section.replace('_', ' ')} name {entry.name!r}")
+                if section == "gripper_instance":
+                    origin[entry.name] = where
             merged[section] += entries
+    types = {t.name for t in merged["gripper_type"]}
+    for inst in merged["gripper_instance"]:  # checked here too, to name the file the entry is in
+        if inst.type not in types:
+            raise TaxonomyError(
+                f"{origin[inst.name]}: gripper instance {inst.name!r} has dangling type {inst.type!r}; "
+                f"known gripper types: {', '.join(t.name for t in merged['gripper_type'])}"
+            )
     return Taxonomy(merged["platform"], merged["gripper_type"], merged["gripper_instance"], merged["substep"])
 
 

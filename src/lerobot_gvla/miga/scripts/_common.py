@@ -84,8 +84,8 @@ def run[T](
             default_taxonomy()  # a bad MIGA_TAXONOMY_PATH is unusable input for every tool
         except TaxonomyError as err:
             value, line = os.environ.get(ENV_VAR) or "", _one_line(err)
-            named = line if value and value in line else f"{value!r}: {line}"
-            print(f"{prog}: error: {ENV_VAR} {named}", file=sys.stderr)
+            named = line if line.startswith(f"{ENV_VAR}=") else f"{ENV_VAR}={value}: {line}"
+            print(f"{prog}: error: {named}", file=sys.stderr)
             return 2
         code = body(cfg)
         sys.stdout.flush()
