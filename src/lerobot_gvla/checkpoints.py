@@ -96,12 +96,15 @@ def json_problem(path: Path) -> str | None:
     return None
 
 
-def pretrained_folder_problem(folder: Path, *, training: bool = False) -> str | None:
+def pretrained_folder_problem(
+    folder: Path, *, training: bool = False, require_weights: bool = True
+) -> str | None:
     """What is wrong with a ``pretrained_model`` folder (``None`` when every file is whole).
 
     ``config.json`` and the weights (``model.safetensors``, or a PEFT adapter's
-    ``adapter_model.safetensors``) must be there; every ``.json`` and ``.safetensors`` file in it
-    must be whole. ``training=True`` also asks for ``train_config.json`` (what a resume reads).
+    ``adapter_model.safetensors``; unless ``require_weights=False``, for a reader of the config
+    alone) must be there; every ``.json`` and ``.safetensors`` file in it must be whole.
+    ``training=True`` also asks for ``train_config.json`` (what a resume reads).
     """
     if not folder.is_dir():
         return f"{folder} is not a folder"
@@ -109,7 +112,8 @@ def pretrained_folder_problem(folder: Path, *, training: bool = False) -> str | 
     for name in required:
         if not (folder / name).is_file():
             return f"{name} is missing"
-    if not any((folder / name).is_file() for name in ("model.safetensors", "adapter_model.safetensors")):
+    weights = ("model.safetensors", "adapter_model.safetensors")
+    if require_weights and not any((folder / name).is_file() for name in weights):
         return "model.safetensors (the weights) is missing"
     for path in sorted(folder.iterdir()):
         if path.suffix == ".json":
@@ -204,9 +208,9 @@ def resume_hint(output_dir: Path | None, *, excluding: Path | None = None) -> st
     return f"; the newest complete checkpoint is {newest}: resume with --config_path={config} --resume=true"
 
 
-def check_pretrained_folder(folder: Path, flag: str) -> None:
+def check_pretrained_folder(folder: Path, flag: str, *, require_weights: bool = True) -> None:
     """Raise :class:`CheckpointError` naming the file when the ``pretrained_model`` folder is not whole."""
-    problem = pretrained_folder_problem(Path(folder))
+    problem = pretrained_folder_problem(Path(folder), require_weights=require_weights)
     if problem is None:
         return
     run = run_folder_of(folder)

@@ -172,7 +172,8 @@ def _wrap_policy_from_pretrained() -> None:
         if Path(text).is_dir():  # a truncated or overwritten file is named before anything loads
             from lerobot_gvla.checkpoints import check_pretrained_folder
 
-            check_pretrained_folder(Path(text), flag)
+            # the config alone is read here: the weights are required by the policy's loader
+            check_pretrained_folder(Path(text), flag, require_weights=False)
         if not looks_local(text) or Path(text).exists():
             return original(cls, pretrained_name_or_path, *args, **kwargs)
         from huggingface_hub.errors import HFValidationError
@@ -271,6 +272,30 @@ def _wrap_train_validate() -> None:
 
     validate.gvla_hook = True  # type: ignore[attr-defined]
     TrainPipelineConfig.validate = validate
+
+
+def _wrap_eval_post_init() -> None:
+    """``EvalPipelineConfig.__post_init__`` (lerobot-eval, miga-benchmark): the env must fit the checkpoint."""
+    from lerobot.configs.eval import EvalPipelineConfig
+
+    original = EvalPipelineConfig.__post_init__
+    if getattr(original, "gvla_hook", False):
+        return
+
+    @functools.wraps(original)
+    def post_init(self) -> None:
+        original(self)
+        from lerobot.configs import parser
+
+        from lerobot_gvla.env_config import fit_env_to_policy
+
+        given = parser.parse_arg("env.image_size") is not None
+        self.env = fit_env_to_policy(
+            self.env, self.policy, getattr(self, "rename_map", None), image_size_given=given
+        )
+
+    post_init.gvla_hook = True  # type: ignore[attr-defined]
+    EvalPipelineConfig.__post_init__ = post_init
 
 
 #: how an error from safetensors' writer says the disk is full
@@ -450,6 +475,7 @@ def install() -> None:
     _wrap_config_path_reading()
     _wrap_group_description()
     _wrap_train_validate()
+    _wrap_eval_post_init()
     _wrap_train_checkpoint_saving()
     _installed = True
 

@@ -53,6 +53,74 @@ class MigaEnvConfigError(ValueError):
     """An ``--env.*`` selection of the ``miga`` env that cannot be evaluated (the message lists what can)."""
 
 
+def fit_env_to_policy(
+    env: EnvConfig | None,
+    policy: Any,
+    rename_map: dict[str, str] | None = None,
+    *,
+    image_size_given: bool = True,
+) -> EnvConfig | None:
+    """The ``miga`` env a checkpoint's image inputs can be fed from, checked at config time.
+
+    ``lerobot-eval`` would otherwise start its workers and fail at the first step ("All image
+    features are missing") for ``--env.obs_type=state``, or evaluate a checkpoint on images of
+    another size than it was trained on (the policy resizes them, so nothing fails and the
+    success rate silently measures a distribution shift). An image size the user did not give
+    (``image_size_given=False``) becomes the checkpoint's, with a log line; one they gave that
+    differs is refused. Returns ``env``, or a copy with the checkpoint's image size.
+    """
+    if not isinstance(env, MigaEnvConfig) or policy is None:
+        return env
+    wanted = {
+        key: ft
+        for key, ft in (getattr(policy, "input_features", None) or {}).items()
+        if ft.type is FeatureType.VISUAL
+    }
+    if not wanted:
+        return env
+    renames = dict(rename_map or {})
+    given = {
+        renames.get(env.features_map[key], env.features_map[key]): ft
+        for key, ft in env.features.items()
+        if ft.type is FeatureType.VISUAL
+    }
+    if not given:
+        raise MigaEnvConfigError(
+            f"--env.obs_type={env.obs_type}: the env gives no camera images, but the checkpoint reads "
+            f"{', '.join(sorted(wanted))}; use --env.obs_type=rgb (front and wrist cameras + state)"
+        )
+    missing = sorted(set(wanted) - set(given))
+    if missing:
+        raise MigaEnvConfigError(
+            f"the checkpoint reads image input(s) {', '.join(missing)}, which the miga env does not give "
+            f"(it gives {', '.join(sorted(given))}); evaluate it on an env with those cameras, or map the "
+            "names with --rename_map"
+        )
+    for key in sorted(wanted):
+        trained = tuple(wanted[key].shape)  # (channels, height, width)
+        rendered = tuple(given[key].shape)  # (height, width, channels)
+        if len(trained) == 3 and trained[1:] != rendered[:2]:
+            height, width = trained[1:]
+            if not image_size_given and height == width:
+                import logging
+                from dataclasses import replace
+
+                logging.getLogger(__name__).info(
+                    "--env.image_size=%d: the checkpoint's images (%s is %dx%d)", height, key, height, width
+                )
+                return fit_env_to_policy(replace(env, image_size=height), policy, rename_map)
+            fix = (
+                f"use --env.image_size={height}"
+                if height == width
+                else "the miga env renders square images only: evaluate on a dataset-shaped env instead"
+            )
+            raise MigaEnvConfigError(
+                f"--env.image_size={env.image_size}: the checkpoint was trained on {height}x{width} images "
+                f"({key}), the env would render {rendered[0]}x{rendered[1]}; {fix}"
+            )
+    return env
+
+
 class FlattenGripperObservation(gym.ObservationWrapper):
     """Replace the ``gripper`` dict of a MiGA observation by three flat (1,) int64 arrays."""
 
