@@ -146,7 +146,7 @@ def check_config_path(value: str | os.PathLike[str]) -> None:
         )
 
 
-def _policy_path_flag(value: str) -> str:
+def policy_path_flag(value: str) -> str:
     """How the user gave the pretrained path ``value``: the flag named in a refusal."""
     from lerobot.configs import parser
 
@@ -167,7 +167,7 @@ def _wrap_policy_from_pretrained() -> None:
     @functools.wraps(original)
     def from_pretrained(cls, pretrained_name_or_path, *args, **kwargs):
         text = str(pretrained_name_or_path)
-        flag = _policy_path_flag(text)
+        flag = policy_path_flag(text)
         check_checkpoint_path(flag, text)
         if Path(text).is_dir():  # a truncated or overwritten file is named before anything loads
             from lerobot_gvla.checkpoints import check_pretrained_folder

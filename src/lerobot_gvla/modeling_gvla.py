@@ -319,8 +319,11 @@ class GVLAPolicy(PreTrainedPolicy):
         dataset_meta = kwargs.get("dataset_meta")
         if Path(pretrained_name_or_path).is_dir():
             from .checkpoints import check_pretrained_folder
+            from .cli_hooks import policy_path_flag
 
-            check_pretrained_folder(Path(pretrained_name_or_path), "pretrained path")
+            check_pretrained_folder(
+                Path(pretrained_name_or_path), policy_path_flag(str(pretrained_name_or_path))
+            )
             check_checkpoint_files(config, Path(pretrained_name_or_path))
         check_checkpoint_fits(config, dataset_meta)
         check_layout_fits(config, dataset_meta)
