@@ -267,6 +267,10 @@ class MigaEnvConfig(EnvConfig):
     # Object variant of every env: train (the training objects) or novel (zero-shot objects that
     # share their functional attributes; miga_envs.list_variants()). Every selected task must have it
     variant: str = "train"
+    # true: the blind-gripper mode (the gripper drawn by no camera, one wrist-camera pose for every
+    # gripper, gripper-agnostic state dims); a checkpoint trained on blind data needs it, a sighted
+    # one refuses it
+    hide_gripper: bool = False
     # Filled in from obs_type and image_size (the observation and action features lerobot-eval
     # maps to the policy's); not meant to be set
     features: dict[str, PolicyFeature] = field(default_factory=dict)
@@ -384,6 +388,7 @@ class MigaEnvConfig(EnvConfig):
             "obs_type": self.obs_type,
             "render_mode": self.render_mode,
             "variant": self.variant,
+            "hide_gripper": self.hide_gripper,
         }
 
     def selected_tasks(self) -> list[dict]:

@@ -336,6 +336,7 @@ class MigaEnv(gym.Env):
     | ``settle_steps`` | task's (5) | zero-action steps inside ``reset`` (0 to 1000) |
     | ``terminate_on_success`` | True | end the episode on success |
     | ``variant`` | ``"train"`` | object variant: ``"train"`` (training objects) or ``"novel"`` (zero-shot objects; ``Task.variant_names()``) |
+    | ``hide_gripper`` | False | the blind-gripper mode (below) |
     | ``task_kwargs`` | ``{}`` | options for the task's constructor |
     | ``arm_kwargs`` | ``{}`` | options for the arm (e.g. ``mesh="collision"`` for the Panda) |
 
@@ -343,7 +344,22 @@ class MigaEnv(gym.Env):
     ``timestep`` steps) raises :class:`~miga_envs.errors.InvalidEnvArgumentError` (a
     ``ValueError``) naming the argument and the valid range, before anything is built.
 
+    ## Blind-gripper mode
+
+    ``hide_gripper=True`` keeps the gripper's identity out of the cameras and the state, so that a
+    policy can only know the gripper from the ``gripper`` ids (or the gripper description) it is
+    given: the gripper's geoms are drawn by no camera (rendering only: the physics, contacts and
+    success rules are unchanged), the wrist camera takes one pose in the flange frame for every
+    gripper (:data:`~miga_envs.scene.BLIND_WRIST_CAMERA_POS`), and ``agent_pos``'s gripper dims
+    (6-7; ``gripper.pos`` in the ``joint_pos`` layout) become the last gripper command and a
+    constant 0 instead of the gripper model's own state. What can still tell the gripper: its
+    length moves the tcp relative to the flange, so the arm's pose and the wrist view's distance to
+    an object differ at the same tcp pose, and the objects move differently under different
+    grasps.
+
     ## Version History
+
+    - v0.1: ``hide_gripper`` (the blind-gripper mode).
 
     - v0: initial release (4 arms, 8 grippers, ``Minimal``); gripper-agnostic
       ``task_description``, ``gripper_description`` and ``gripper_vocabulary`` added.
@@ -368,6 +384,7 @@ class MigaEnv(gym.Env):
         ik_config: IKConfig | None = None,
         action_layout: str = "eef_delta",
         variant: str = "train",
+        hide_gripper: bool = False,
     ) -> None:
         # --- validate every argument before any heavy work -------------------------------------
         obs_type = _OBS_ALIASES.get(obs_type, obs_type) if isinstance(obs_type, str) else obs_type
@@ -418,13 +435,22 @@ class MigaEnv(gym.Env):
         self.platform = platform
         self.gripper_name = gripper_name
         self.action_layout = action_layout
+        if not isinstance(hide_gripper, bool):
+            raise InvalidEnvArgumentError(f"hide_gripper={_shown(hide_gripper)}: must be True or False")
+        #: the blind-gripper mode (see the class docstring)
+        self.hide_gripper = hide_gripper
 
         # --- build ----------------------------------------------------------------------------
         self.arm = make_arm(platform, **(arm_kwargs or {}))
         self.gripper = _make_gripper(gripper)
         self.task_def: Task = task_cls(variant=variant, **(task_kwargs or {}))
         self.scene = build_scene(
-            self.arm, self.gripper, self.task_def, image_size=self.image_size, timestep=float(timestep)
+            self.arm,
+            self.gripper,
+            self.task_def,
+            image_size=self.image_size,
+            timestep=float(timestep),
+            hide_gripper=hide_gripper,
         )
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)
@@ -724,7 +750,7 @@ class MigaEnv(gym.Env):
         whichever layout this env is driven in (``miga-generate --action_layout=joint_pos`` records it
         while the experts drive ``eef_delta``)."""
         q = np.degrees(self.data.qpos[self.arm.qpos_adr])
-        if isinstance(self.gripper, ServoGripper):  # measured: the fingers' opening
+        if isinstance(self.gripper, ServoGripper) and not self.hide_gripper:  # measured: the opening
             frac = self.gripper.opening(self.data)
         else:  # a cup or an air-driven soft gripper: the command is its state
             frac = (1.0 - self._gripper_command) / 2.0
@@ -740,7 +766,10 @@ class MigaEnv(gym.Env):
         if self.action_layout == "joint_pos":
             return self.joint_pos_state()
         pos, mat = self.tcp_pose()
-        gstate = np.asarray(self.gripper.state(self.data), dtype=np.float32).reshape(2)
+        if self.hide_gripper:  # the same two numbers whatever the gripper: its command, a constant
+            gstate = np.array([self._gripper_command, 0.0], dtype=np.float32)
+        else:
+            gstate = np.asarray(self.gripper.state(self.data), dtype=np.float32).reshape(2)
         return np.concatenate([pos, mat_to_axis_angle(mat), gstate]).astype(np.float32)
 
     # --- pickling (the GL context stays behind; it is recreated on the next render) --------------

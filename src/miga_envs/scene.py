@@ -42,6 +42,14 @@ WRIST_CAMERA_MIN_OFFSET = 0.07
 WRIST_CAMERA_CLEARANCE = 0.015
 WRIST_CAMERA_LOOK_PAST_TCP = 0.12
 WRIST_FOVY = 75.0
+#: the blind-gripper mode's wrist camera, the same for every gripper, in the flange frame (where the
+#: gripper is mounted; +z the approach axis): beside the flange like the sighted camera of the
+#: smaller grippers, looking at a point 24 cm out (past every tcp: 10-20 cm)
+BLIND_WRIST_CAMERA_POS = (0.0, 0.07, 0.02)
+BLIND_WRIST_CAMERA_TARGET = (0.0, 0.0, 0.24)
+#: the geom group the blind mode moves the gripper's geoms to: MuJoCo's renderer draws groups 0-2
+#: by default, and the group enters no physics (collisions use contype / conaffinity)
+HIDDEN_GEOM_GROUP = 5
 
 
 def look_at_quat(
@@ -235,10 +243,41 @@ def _subtree_bodies(model: mujoco.MjModel, root: int) -> np.ndarray:
     return np.array(ids, dtype=int)
 
 
+def _flange_pose_in_base(gripper_spec: mujoco.MjSpec) -> tuple[np.ndarray, np.ndarray]:
+    """The rotation and position that take flange-frame points into the gripper's base frame.
+
+    The gripper's ``base`` body is placed relative to the flange site it is attached at (identity
+    for every gripper here, but a model may offset its base)."""
+    base = gripper_spec.body("base")
+    quat = np.asarray(base.quat, float)
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, quat / np.linalg.norm(quat))
+    rot = rot.reshape(3, 3)
+    return rot.T, -rot.T @ np.asarray(base.pos, float)
+
+
+def blind_wrist_camera_placement(gripper_spec: mujoco.MjSpec) -> tuple[np.ndarray, np.ndarray]:
+    """The blind mode's wrist camera (position, look-at target) in the gripper base frame: one pose
+    in the flange frame for every gripper, so the camera's viewpoint does not tell the gripper."""
+    rot, offset = _flange_pose_in_base(gripper_spec)
+    pos = rot @ np.asarray(BLIND_WRIST_CAMERA_POS, float) + offset
+    target = rot @ np.asarray(BLIND_WRIST_CAMERA_TARGET, float) + offset
+    return pos, target
+
+
 def build_scene(
-    arm: Arm, gripper: Gripper, task: Task, image_size: int = 128, timestep: float = 0.002
+    arm: Arm,
+    gripper: Gripper,
+    task: Task,
+    image_size: int = 128,
+    timestep: float = 0.002,
+    hide_gripper: bool = False,
 ) -> Scene:
-    """Assemble and compile the scene; binds the arm, the gripper and the task."""
+    """Assemble and compile the scene; binds the arm, the gripper and the task.
+
+    ``hide_gripper``: the blind-gripper mode (rendering only, physics unchanged): the gripper's geoms
+    are not drawn by any camera and the wrist camera takes one flange-frame pose for every gripper.
+    """
     t0 = time.perf_counter()
     spec = mujoco.MjSpec()
     spec.modelname = f"miga_{task.name}_{arm.name}_{gripper.name}"
@@ -255,7 +294,10 @@ def build_scene(
     gripper_spec = gripper.build_spec()
     if gripper_spec.body("base") is None or gripper_spec.site("tcp") is None:
         raise RuntimeError(f"gripper {gripper.name!r}: its spec needs a body 'base' and a site 'tcp'")
-    wpos, wtarget = wrist_camera_placement(gripper, gripper.build_spec())
+    if hide_gripper:
+        wpos, wtarget = blind_wrist_camera_placement(gripper.build_spec())
+    else:
+        wpos, wtarget = wrist_camera_placement(gripper, gripper.build_spec())
     spec.attach(gripper_spec, prefix=GRIPPER_PREFIX, site=flange)
 
     # gravity compensation of arm and gripper (like the real controllers' payload compensation),
@@ -293,6 +335,8 @@ def build_scene(
         raise RuntimeError(f"gripper {gripper.name!r}: 'tcp' site or 'base' body not found after compile")
     gbodies = _subtree_bodies(model, gripper.base_body_id)
     ggeoms = np.flatnonzero(np.isin(model.geom_bodyid, gbodies))
+    if hide_gripper:
+        model.geom_group[ggeoms] = HIDDEN_GEOM_GROUP
     cams = {c: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, c) for c in CAMERAS}
     scene = Scene(
         model=model,
