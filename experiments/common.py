@@ -15,7 +15,10 @@
   that read its outputs, and a second pass then waits for it and writes the tables; ``--busy=wait``
   waits for each such step where it stands.
 * **Tables** (:func:`write_table`): JSON + Markdown + PNG; success rates carry their pooled counts
-  and 95 % Wilson intervals, metrics their mean and standard deviation over training seeds.
+  and 95 % Wilson intervals, metrics their mean and standard deviation over training seeds. An arm
+  compared with its baseline also gets a paired-difference cell (:func:`paired_cell`,
+  ``experiments/stats.py``): the two arms' episodes paired by (training seed, cell, protocol seed),
+  a two-level bootstrap interval over training seeds and episodes, and a seed-level sign-flip p.
 
 Seeds: ``--seeds`` are the *training* seeds (``lerobot-train --seed``, the network's init and batch
 order). Evaluation always uses the benchmark protocol's episode seeds (``miga-benchmark``, start
@@ -571,10 +574,13 @@ def evaluate(
     grippers: Sequence[str],
     extra: Sequence[str] = (),
     traces: dict[str, list[dict[str, Any] | None]] | None = None,
+    episodes: dict[str, dict[int, bool]] | None = None,
 ) -> dict[str, list[bool]] | None:
     """``miga-benchmark`` of ``checkpoint`` on ``task`` x ``grippers`` (the scale's platforms, episodes
     and step limit); returns cell -> episode successes (None in a dry run). ``traces``, when given,
-    gains cell -> each episode's rollout trace (``episode_traces`` of eval_info.json)."""
+    gains cell -> each episode's rollout trace (``episode_traces`` of eval_info.json); ``episodes``
+    gains cell -> protocol episode seed -> success (:func:`cell_episodes`), what pairs two arms'
+    episodes for :func:`paired_cell`."""
     ev = cfg["eval"]
     args = [
         f"--policy.path={checkpoint}",
@@ -599,7 +605,33 @@ def evaluate(
     if traces is not None:
         for entry in info.get("per_task", []):
             traces.setdefault(entry["task_group"], []).extend(entry["metrics"].get("episode_traces") or [])
+    if episodes is not None:
+        episodes.update(cell_episodes(info, cfg["eval_seed"]))
     return cell_successes(info)
+
+
+def cell_episodes(info: Mapping[str, Any], start_seed: int) -> dict[str, dict[int, bool]]:
+    """Cell -> protocol episode seed -> success, from an ``eval_info.json`` dict.
+
+    ``miga-benchmark`` lists each episode's protocol seed (``metrics.seeds``); an eval_info without
+    them (plain lerobot-eval, an older run) gets the protocol's seeds of its episode numbers
+    (``cell_seeds(cell, n, start_seed)``, the order in which the benchmark runs them).
+    """
+    from lerobot_gvla.benchmark.protocol import cell_seeds
+
+    out: dict[str, dict[int, bool]] = {}
+    for entry in info.get("per_task", []):
+        cell, metrics = entry["task_group"], entry["metrics"]
+        successes = [bool(s) for s in metrics["successes"]]
+        seeds = metrics.get("seeds")
+        if not isinstance(seeds, list) or len(seeds) != len(successes):
+            seeds = cell_seeds(cell, len(successes), start_seed)
+        got = out.setdefault(cell, {})
+        for seed, ok in zip(seeds, successes, strict=True):
+            if int(seed) in got:  # two results for one episode: pairing it would be ambiguous
+                raise ExperimentError(f"eval_info: cell {cell!r} lists protocol seed {seed} twice")
+            got[int(seed)] = ok
+    return out
 
 
 def strategy_summary(traces: Mapping[str, Sequence[Mapping[str, Any] | None]]) -> dict[str, dict[str, int]]:
@@ -686,6 +718,32 @@ def pool_sr(
     return cell
 
 
+def paired_cell(
+    arm: Sequence[Mapping[str, Mapping[int, bool]] | None],
+    baseline: Sequence[Mapping[str, Mapping[int, bool]] | None],
+    seeds: Sequence[int],
+    cell_filter: Any = None,
+    names: tuple[str, str] = ("arm", "baseline"),
+) -> dict[str, Any] | None:
+    """The paired difference ``arm - baseline`` (points, :func:`experiments.stats.paired_difference`)
+    from each arm's per-seed :func:`cell_episodes`, in the order of ``seeds`` (the training seeds both
+    arms were trained with). ``cell_filter(cell_name)`` selects cells. None when a run is missing (a
+    dry run, a deferred step) or no cell is selected; episodes that do not pair up raise
+    :class:`ExperimentError`."""
+    from experiments import stats
+
+    if len(arm) != len(seeds) or len(baseline) != len(seeds) or any(r is None for r in [*arm, *baseline]):
+        return None
+    a = stats.keyed_outcomes(dict(zip(seeds, arm, strict=True)), cell_filter)
+    b = stats.keyed_outcomes(dict(zip(seeds, baseline, strict=True)), cell_filter)
+    if not a and not b:
+        return None
+    try:
+        return stats.paired_difference(a, b, names=names)
+    except stats.PairingError as err:
+        raise ExperimentError(f"{names[0]} vs {names[1]}: {err}") from None
+
+
 def mean_cell(values: Iterable[float | None]) -> dict[str, Any] | None:
     """Mean and sample standard deviation of per-seed values (None entries are left out)."""
     vals = [float(v) for v in values if v is not None and not (isinstance(v, float) and math.isnan(v))]
@@ -705,6 +763,13 @@ def format_cell(cell: Any) -> str:
     if isinstance(cell, Mapping) and "rate" in cell:
         lo, hi = cell["ci95"]
         return f"{100 * cell['rate']:.1f} [{100 * lo:.1f}, {100 * hi:.1f}] ({cell['k']}/{cell['n']})"
+    if isinstance(cell, Mapping) and "diff" in cell:
+        lo, hi = cell["ci"]
+        pairs, seeds = cell["n_pairs"], cell["n_training_seeds"]
+        return (
+            f"{cell['diff']:+.1f} [{lo:+.1f}, {hi:+.1f}] p={_p_text(cell['p'])} "
+            f"({pairs} pair{'s' * (pairs != 1)}, {seeds} seed{'s' * (seeds != 1)})"
+        )
     if isinstance(cell, Mapping) and "mean" in cell:
         # percentages (LPA, SR) read at one decimal; PE, CAPD, GCS and S_type live below 10 and need three
         digits = 1 if abs(cell["mean"]) >= 10 else 3
@@ -715,7 +780,14 @@ def format_cell(cell: Any) -> str:
     return str(cell)
 
 
+def _p_text(p: float) -> str:
+    # two significant digits (0.25, 0.031, 0.0039); 1 stays "1", not "1.0"
+    return f"{p:.2g}"
+
+
 def _plot_value(cell: Any) -> tuple[float, tuple[float, float]] | None:
+    if isinstance(cell, Mapping) and "diff" in cell:
+        return None  # a paired difference is in points of difference, not a rate: the table shows it
     if isinstance(cell, Mapping) and "rate" in cell and not math.isnan(cell["rate"]):
         lo, hi = cell["ci95"]
         return 100 * cell["rate"], (100 * (cell["rate"] - lo), 100 * (hi - cell["rate"]))
@@ -733,8 +805,9 @@ def write_table(out: Path, name: str, table: Mapping[str, Any]) -> dict[str, Pat
     optional ``notes`` (lines), ``paper`` (the paper's numbers, ``{row label: {column: value}}``),
     ``plot_columns`` (the columns drawn; default: every column with a number), ``separate_axes``
     (one panel per drawn column, for columns of different units). A cell is None, a
-    string (e.g. ``"not available: ..."``), a number, an SR cell (:func:`sr_cell`) or a mean cell
-    (:func:`mean_cell`).
+    string (e.g. ``"not available: ..."``), a number, an SR cell (:func:`sr_cell`), a mean cell
+    (:func:`mean_cell`) or a paired-difference cell (:func:`paired_cell`; in the Markdown and JSON,
+    not drawn).
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -37,14 +37,56 @@ def merge_cells(runs: Sequence[dict[str, list[bool]] | None]) -> dict[str, list[
     return merged
 
 
+def cell_groups(cells: Sequence[str]) -> dict[str, tuple[str, str]]:
+    """Cell name -> (category, gripper type), as :func:`rollup` groups them."""
+    import miga_envs
+    from lerobot_gvla.benchmark.protocol import parse_cell_name
+    from miga_taxonomy import default_taxonomy
+
+    categories = {t["name"]: t["category"] for t in miga_envs.list_tasks()}
+    tax = default_taxonomy()
+    out = {}
+    for cell in cells:
+        task, _, gripper = parse_cell_name(cell)
+        out[cell] = (categories[task], tax.type_of(gripper))
+    return out
+
+
+def paired_cells(
+    arm: Sequence[dict[str, dict[int, bool]] | None],
+    baseline: Sequence[dict[str, dict[int, bool]] | None],
+    seeds: Sequence[int],
+    names: tuple[str, str],
+) -> dict[str, Any]:
+    """The ``Δ`` cells of one arm against its baseline: ``Δ Pooled`` always, ``Δ <Category>`` and
+    ``Δ type:<t>`` where the evaluation has more than one (with one they repeat ``Δ Pooled``)."""
+    cells: dict[str, Any] = {"Δ Pooled": common.paired_cell(arm, baseline, seeds, names=names)}
+    groups = cell_groups(sorted({c for run in arm if run for c in run}))
+    for level in (0, 1):  # 0: category, 1: gripper type
+        values = sorted({g[level] for g in groups.values()})
+        if len(values) < 2:
+            continue
+        for value in values:
+            column = f"Δ {value.capitalize()}" if level == 0 else f"Δ type:{value}"
+            cells[column] = common.paired_cell(
+                arm, baseline, seeds, lambda c, lv=level, v=value: groups[c][lv] == v, names=names
+            )
+    return cells
+
+
 def table_rows(
     results: dict[str, list[dict[str, list[bool]] | None]],
+    episodes: dict[str, list[dict[str, dict[int, bool]] | None]] | None = None,
+    seeds: Sequence[int] = (),
+    baselines: dict[str, str] | None = None,
 ) -> tuple[list[str], list[dict[str, Any]]]:
-    """Columns and rows of Table 2 from ``label -> per-seed cell successes``."""
+    """Columns and rows of Table 2 from ``label -> per-seed cell successes``; with ``episodes``
+    (``label -> per-seed cell -> protocol seed -> success``), ``seeds`` and ``baselines`` (``arm
+    label -> its baseline's label``), each arm's row also gets its paired ``Δ`` cells."""
     from lerobot_gvla.benchmark.protocol import CATEGORY_COLUMNS
     from lerobot_gvla.benchmark.rollup import rollup
 
-    rows, types = [], set()
+    rows, types, deltas = [], set(), {}
     for label, runs in results.items():
         merged = merge_cells(runs)
         cells: dict[str, Any] = {}
@@ -60,9 +102,17 @@ def table_rows(
             for gtype, c in pooled["gripper_type"].items():
                 types.add(gtype)
                 cells[f"type:{gtype}"] = common.sr_cell(c["successes"], c["n"])
+        base = (baselines or {}).get(label)
+        if episodes is not None and base is not None and merged:
+            paired = paired_cells(episodes[label], episodes[base], seeds, (label, base))
+            deltas.update(dict.fromkeys(paired))
+            cells.update(paired)
         rows.append({"label": label, "cells": cells})
     columns = (
-        [c.capitalize() for c in CATEGORY_COLUMNS] + ["Avg", "Pooled"] + [f"type:{t}" for t in sorted(types)]
+        [c.capitalize() for c in CATEGORY_COLUMNS]
+        + ["Avg", "Pooled"]
+        + [f"type:{t}" for t in sorted(types)]
+        + list(deltas)
     )
     return columns, rows
 
@@ -100,15 +150,20 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
     backbones = list(args.backbones) if args.backbones else cfg["backbones"]
     data = common.training_data(runner, cfg)
     results: dict[str, list] = {}
+    episodes: dict[str, list] = {}  # label -> per seed: cell -> protocol seed -> success
+    baselines: dict[str, str] = {}  # GVLA-<b> -> <b>: the rows a paired difference compares
     curve: dict[str, dict[int, list]] = {}
     strategies: dict[str, dict[str, dict[str, int]]] = {}
     saved_steps = common.checkpoint_steps(cfg)
     for backbone in backbones:
         for tokenizer, fmt in ARMS:
             label = fmt.format(b=BACKBONE_NAMES[backbone])
-            results[label] = []
+            if tokenizer != "none":
+                baselines[label] = ARMS[-1][1].format(b=BACKBONE_NAMES[backbone])
+            results[label], episodes[label] = [], []
             traces: dict[str, list] = {}
             for seed in seeds:
+                seed_episodes: dict[str, dict[int, bool]] = {}
                 targs = common.train_args(cfg, data, seed, tokenizer=tokenizer, backbone=backbone)
                 ckpt = common.train(runner, f"{label} seed {seed}", targs)
                 final = common.evaluate(
@@ -119,8 +174,10 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                     cfg["eval_task"],
                     cfg["grippers"],
                     traces=traces,
+                    episodes=seed_episodes,
                 )
                 results[label].append(final)
+                episodes[label].append(seed_episodes if final is not None else None)
                 if args.learning_curve:
                     per_step = curve.setdefault(label, {})
                     for step in saved_steps[:-1]:  # the last one is the run's own evaluation above
@@ -136,7 +193,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                         )
                     per_step.setdefault(saved_steps[-1], []).append(final)
             strategies[label] = common.strategy_summary(traces)
-    columns, rows = table_rows(results) if not runner.incomplete else ([], [])
+    columns, rows = table_rows(results, episodes, seeds, baselines) if not runner.incomplete else ([], [])
     paper = json.loads((common.CONFIG_DIR / f"{NAME}.json").read_text())["paper"]
     table = {
         "title": "Table 2: success rate (%) of GVLA vs the gripper-agnostic backbone",
@@ -150,6 +207,10 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
             f"episodes per cell, {cfg['steps']} steps at batch {cfg['batch_size']}, backbone size {cfg['backbone_size']}",
             "category and gripper-type cells: seeds pooled, 95 % Wilson interval, (successes/episodes); "
             "Avg: mean of the category rates, mean +- std over seeds",
+            "Δ cells: GVLA minus its backbone on the same episodes (paired by training seed, cell and "
+            "protocol seed), success-rate points [95 % two-level bootstrap over training seeds, then "
+            "episodes] p = exact sign-flip test on the per-seed differences (floor 2/2^seeds: 0.25 with "
+            "3 seeds); experiments/stats.py",
             *common.strategy_notes(strategies),
         ],
         "strategies": strategies,

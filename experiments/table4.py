@@ -53,11 +53,14 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         for inst in cfg["heldout_instances"]
     }
     rows = []
+    # label -> instance -> per seed: cell -> protocol seed -> success (pairs an ablation with the full model)
+    episodes: dict[str, dict[str, list]] = {}
     strategies: dict[str, dict[str, dict[str, int]]] = {}
     for ablation in cfg["ablations"]:
         policy = [] if ablation == "full" else [f"--policy.ablation={ablation}"]
         label = "GVLA (full)" if ablation == "full" else f"w/o {ablation.removeprefix('no_')}"
         analyses, evals = [], {inst: [] for inst in cfg["heldout_instances"]}
+        episodes[label] = {inst: [] for inst in cfg["heldout_instances"]}
         traces: dict[str, list] = {}
         for seed in seeds:
             ckpt = common.train(
@@ -74,6 +77,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                     policy=[f"--policy.adapt_instances=[{inst}]", "--policy.train_mode=gripper"],
                 )
                 adapted = common.train(runner, f"{label} -> {inst} seed {seed}", aargs)
+                seed_episodes: dict[str, dict[int, bool]] = {}
                 evals[inst].append(
                     common.evaluate(
                         runner,
@@ -83,8 +87,10 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                         cfg["eval_task"],
                         [inst],
                         traces=traces,
+                        episodes=seed_episodes,
                     )
                 )
+                episodes[label][inst].append(seed_episodes if evals[inst][-1] is not None else None)
         strategies[label] = common.strategy_summary(traces)
         cells: dict[str, Any] = {
             "PE": common.mean_cell((a or {}).get("pe", {}).get("overall") for a in analyses)
@@ -92,11 +98,20 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         for inst in cfg["heldout_instances"]:
             cells[f"adapt SR {inst}"] = common.pool_sr(evals[inst])
         rows.append({"label": label, "cells": cells})
+    # each ablation against the full model, on the same adaptation episodes: the ablation minus full
+    full = "GVLA (full)"
+    deltas = [f"Δ adapt SR {i} vs full" for i in cfg["heldout_instances"]] if full in episodes else []
+    for row in rows:
+        if full in episodes and row["label"] != full:
+            for inst, column in zip(cfg["heldout_instances"], deltas, strict=True):
+                row["cells"][column] = common.paired_cell(
+                    episodes[row["label"]][inst], episodes[full][inst], seeds, names=(row["label"], full)
+                )
     paper = json.loads((common.CONFIG_DIR / f"{NAME}.json").read_text())["paper"]
     first = f"adapt SR {cfg['heldout_instances'][0]}"
     table = {
         "title": "Table 4: ablations (PE on the held-out split; SR (%) after adapting to a held-out gripper)",
-        "columns": ["PE", *[f"adapt SR {i}" for i in cfg["heldout_instances"]]],
+        "columns": ["PE", *[f"adapt SR {i}" for i in cfg["heldout_instances"]], *deltas],
         "rows": rows,
         "plot_columns": ["PE", *[f"adapt SR {i}" for i in cfg["heldout_instances"]]],
         "separate_axes": True,
@@ -109,6 +124,10 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
             f"adaptation: {cfg['adapt_episodes']} demonstrations per (task, platform) of each held-out instance, "
             f"{cfg['adapt_steps']} steps of --policy.train_mode=gripper from each ablation's checkpoint",
             "SR: seeds pooled, 95 % Wilson interval, (successes/episodes); PE: mean +- std over seeds",
+            "Δ cells: the ablation minus GVLA (full) on the same adaptation episodes (paired by training "
+            "seed, cell and protocol seed), success-rate points [95 % two-level bootstrap over training "
+            "seeds, then episodes] p = exact sign-flip test on the per-seed differences (floor "
+            "2/2^seeds); experiments/stats.py",
             *common.strategy_notes(strategies),
         ],
         "strategies": strategies,
