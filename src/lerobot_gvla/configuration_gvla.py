@@ -109,6 +109,26 @@ ARCHITECTURE_FIELDS = (
 )
 
 
+def read_checkpoint_config(source: str) -> dict[str, Any]:
+    """The saved ``config.json`` of the ``init_from`` checkpoint ``source`` (local folder or hub id).
+
+    Read again where the source's own records matter after its architecture was copied (which
+    rows it trained, its layout), rather than kept in fields that would be saved with this run.
+    """
+    cfg_file = Path(source) / "config.json"
+    if not cfg_file.is_file():
+        try:
+            from huggingface_hub import hf_hub_download
+
+            cfg_file = Path(hf_hub_download(repo_id=source, filename="config.json"))
+        except Exception as err:
+            raise FileNotFoundError(
+                f"init_from={source!r}: no config.json in that folder and it could not be fetched "
+                f"from the Hub ({err})"
+            ) from None
+    return json.loads(cfg_file.read_text())
+
+
 @OptimizerConfig.register_subclass("gvla_adamw")
 @dataclass
 class GVLAAdamWConfig(AdamWConfig):
@@ -132,6 +152,13 @@ class GVLAConfig(PreTrainedConfig):
     # new dataset. Use it to adapt to a new gripper (with `adapt_instances`) or a new dataset.
     init_from: str | None = None
     init_from_applied: bool = False  # set once `init_from`'s architecture was copied (saved)
+    # With `init_from`: false (default) keeps the source checkpoint's normalizer statistics (those
+    # of its saved policy_preprocessor / policy_postprocessor) for every feature it has, so that
+    # the weights, a frozen backbone above all, see inputs and targets on the scale they were
+    # trained on; features it lacks (or has in another layout) take this dataset's. True
+    # recomputes them all from this run's dataset, as a fresh run does. No effect without
+    # `init_from`.
+    renormalize: bool = False
     paligemma_variant: str = "gemma_2b"
     action_expert_variant: str = "gemma_300m"
     dtype: str = "float32"  # "bfloat16" or "float32"
@@ -285,8 +312,9 @@ class GVLAConfig(PreTrainedConfig):
     # --- adaptation -------------------------------------------------------------------------------------
     # Gripper instances to adapt to ("name", its type from the taxonomy or the dataset, or
     # "name:type"): added to the vocabulary when new, and in every case their instance prompt starts
-    # from the mean of their type's other instances. Needs `init_from` to start from a trained
-    # checkpoint.
+    # from the mean of their type's other instances that the `init_from` checkpoint trained on (its
+    # `trained_grippers`; untrained rows are random and left out). Needs `init_from` to start from
+    # a trained checkpoint.
     adapt_instances: list[str] = field(default_factory=list)
     train_mode: str = "full"  # "full" | "gripper" (only prompts, routers, adapters, gripper head)
 
@@ -375,18 +403,7 @@ class GVLAConfig(PreTrainedConfig):
             from lerobot_gvla.checkpoints import check_pretrained_folder
 
             check_pretrained_folder(Path(source), "--policy.init_from")
-        cfg_file = Path(source) / "config.json"
-        if not cfg_file.is_file():
-            try:
-                from huggingface_hub import hf_hub_download
-
-                cfg_file = Path(hf_hub_download(repo_id=source, filename="config.json"))
-            except Exception as err:
-                raise FileNotFoundError(
-                    f"init_from={source!r}: no config.json in that folder and it could not be fetched "
-                    f"from the Hub ({err})"
-                ) from None
-        saved = json.loads(cfg_file.read_text())
+        saved = read_checkpoint_config(source)
         if saved.get("type") != "gvla":
             raise ValueError(
                 f"init_from={source!r} is a {saved.get('type')!r} checkpoint, not a gvla one; "

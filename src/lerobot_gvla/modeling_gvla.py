@@ -36,7 +36,7 @@ from .backbones import (
     load_backbone_weights,
     resolve_checkpoint_file,
 )
-from .configuration_gvla import GVLAConfig
+from .configuration_gvla import GVLAConfig, read_checkpoint_config
 from .gripper_tokenizer import (
     GripperEncoding,
     GripperIds,
@@ -262,6 +262,9 @@ class GVLAPolicy(PreTrainedPolicy):
         if Path(source).is_dir():
             check_pretrained_folder(Path(source), "--policy.init_from")
         state = load_file(str(resolve_checkpoint_file(source)))
+        # which instance rows saw data: adapted instances start from those only (the config's own
+        # trained_grippers already holds this run's dataset too, the adapted gripper included)
+        self._source_trained_grippers = read_checkpoint_config(source).get("trained_grippers")
         key = "gripper_conditioner.instance_prompts"
         self._known_instances = None
         if isinstance(self.gripper_conditioner, SoftPrompts) and key in state:
@@ -279,10 +282,12 @@ class GVLAPolicy(PreTrainedPolicy):
 
     @torch.no_grad()
     def _init_adapted_instances(self) -> None:
-        """``adapt_instances``: each one's P(u) row starts as the mean of its type's other instances.
+        """``adapt_instances``: each one's P(u) row starts as the mean of its type's trained instances.
 
         Applies whether the instance is new or already in the vocabulary (e.g. a held-out gripper of
-        the taxonomy that the checkpoint never trained on); the source rows are the checkpoint's.
+        the taxonomy that the checkpoint never trained on); the source rows are the checkpoint's
+        rows of the instances its ``trained_grippers`` name (:func:`adaptation_sources`, which logs
+        the rows it picks).
         """
         if not self.config.adapt_instances or not isinstance(self.gripper_conditioner, SoftPrompts):
             return
@@ -290,16 +295,16 @@ class GVLAPolicy(PreTrainedPolicy):
         if table is None:  # the without-P(u) ablation has no instance prompts to initialise
             return
         known = getattr(self, "_known_instances", None)
-        sources = adaptation_sources(self.config, known)
+        sources = adaptation_sources(
+            self.config,
+            known,
+            trained_grippers=getattr(self, "_source_trained_grippers", None),
+            source=self.config.init_from,
+        )
         names = self.config.gripper_vocabulary["instance"]
         original = table.detach().clone()
         for row, rows in sources.items():
             table[row] = original[rows].mean(dim=0)
-            logger.info(
-                "GVLA: adapted gripper instance %r starts from its type's instances %s",
-                names[row],
-                [names[j] for j in rows],
-            )
         new = [names[row] for row in sorted(sources) if known is not None and row >= known]
         if new:
             logger.info("GVLA: new gripper instance(s) %s start from their type's tokens", new)

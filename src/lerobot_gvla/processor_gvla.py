@@ -22,6 +22,7 @@ import functools
 import logging
 from dataclasses import dataclass
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -41,12 +42,16 @@ from lerobot.processor import (
     make_default_policy_processor_steps,
     make_policy_processor_pipelines,
 )
-from lerobot.utils.constants import OBS_STATE
+from lerobot.utils.constants import (
+    OBS_STATE,
+    POLICY_POSTPROCESSOR_DEFAULT_NAME,
+    POLICY_PREPROCESSOR_DEFAULT_NAME,
+)
 
 from miga_taxonomy import EPISODE_COLUMNS, GRIPPER_KEYS, GRIPPER_LEVELS
 
 from .configuration_gvla import TINY_TOKENIZER, GVLAConfig
-from .layouts import GVLALayoutCheckStep
+from .layouts import LAYOUT_KEYS, GVLALayoutCheckStep, describe, features_layout
 from .vocabulary import (
     DECLARED_VOCABULARY_KEY,
     GripperVocabularyError,
@@ -112,6 +117,159 @@ def sanitize_stats(
         if changed:
             logger.info("GVLA: widened degenerate normalization stats of %s (%s)", key, ", ".join(changed))
         out[key] = new
+    return out
+
+
+#: where a saved checkpoint keeps its normalizer statistics: (pipeline file, step registry name). The
+#: preprocessor's normalizer holds every feature's; the postprocessor's unnormalizer (the actions)
+#: fills in what the former lacks.
+NORMALIZER_FILES = (
+    (f"{POLICY_PREPROCESSOR_DEFAULT_NAME}.json", "normalizer_processor"),
+    (f"{POLICY_POSTPROCESSOR_DEFAULT_NAME}.json", "unnormalizer_processor"),
+)
+RENORMALIZE_HINT = "pass --policy.renormalize=true to normalise with this dataset's statistics instead"
+
+
+def checkpoint_normalizer_stats(source: str) -> tuple[dict[str, dict[str, np.ndarray]] | None, str]:
+    """The normalizer statistics saved with the checkpoint ``source`` (local folder or hub id).
+
+    Read from the state files of its saved ``policy_preprocessor`` normalizer and
+    ``policy_postprocessor`` unnormalizer (the preprocessor's win where both have a feature).
+    Returns (stats, where they came from), or (None, why there are none) when the checkpoint has
+    no saved pipeline (one written by ``save_pretrained`` alone). A pipeline file that names a
+    state file that cannot be read is an error: the checkpoint is broken, not merely older.
+    """
+    import json
+
+    from safetensors.torch import load_file
+
+    from .backbones import resolve_checkpoint_file
+    from .checkpoints import CheckpointError
+
+    out: dict[str, dict[str, np.ndarray]] = {}
+    read, missing = [], []
+    for config_name, registry_name in NORMALIZER_FILES:
+        try:
+            pipeline_file = resolve_checkpoint_file(source, config_name)
+        except FileNotFoundError as err:
+            # a local folder simply lacks it; for anything else say what the lookup met (hub, offline)
+            missing.append(config_name if Path(source).is_dir() else str(err))
+            continue
+        try:
+            steps = json.loads(pipeline_file.read_text()).get("steps") or []
+        except (OSError, ValueError) as err:
+            raise CheckpointError(
+                f"--policy.init_from={source}: {config_name} cannot be read ({err}); {RENORMALIZE_HINT}"
+            ) from None
+        for step in steps:
+            if not isinstance(step, dict) or step.get("registry_name") != registry_name:
+                continue
+            state_name = step.get("state_file")
+            if not state_name:
+                continue
+            try:
+                state = load_file(str(resolve_checkpoint_file(source, state_name)))
+            except (FileNotFoundError, OSError, ValueError) as err:
+                raise CheckpointError(
+                    f"--policy.init_from={source}: {config_name} keeps its {registry_name} statistics in "
+                    f"{state_name}, which cannot be read ({err}); restore it, or {RENORMALIZE_HINT}"
+                ) from None
+            found: dict[str, dict[str, np.ndarray]] = {}
+            for flat_key, tensor in state.items():
+                key, stat = flat_key.rsplit(".", 1)
+                found.setdefault(key, {})[stat] = tensor.detach().cpu().numpy()
+            for key, entry in found.items():
+                out.setdefault(key, entry)  # the preprocessor's (read first) win
+            read.append(state_name)
+    if not read:
+        why = f"no {' / '.join(missing)}" if missing else "no normalizer state in its saved pipelines"
+        return None, why
+    return out, ", ".join(read)
+
+
+def init_from_stats(
+    config: GVLAConfig, dataset_stats: dict[str, dict[str, Any]] | None, dataset_meta: Any | None
+) -> dict[str, dict[str, Any]] | None:
+    """The statistics an ``init_from`` run normalises with (``renormalize=False``).
+
+    Every normalized feature that the source checkpoint saved statistics for keeps the source's:
+    its weights (a frozen backbone above all) were trained on inputs and targets on that scale,
+    and a small adaptation dataset's statistics would shift both. A feature the source lacks, or
+    has in another shape or layout (``init_from`` may move to another layout), keeps this
+    dataset's. Every other entry of ``dataset_stats`` is left as it is.
+    """
+    source = str(config.init_from)
+    saved, origin = checkpoint_normalizer_stats(source)
+    if saved is None:
+        logger.warning(
+            "GVLA: init_from=%s has no saved normalizer statistics (%s), so this run normalises with its "
+            "dataset's statistics, a scale the source's weights were not trained on; pass "
+            "--policy.renormalize=true to say that is meant",
+            source,
+            origin,
+        )
+        return dataset_stats
+    out = dict(dataset_stats or {})
+    moved = _layout_changes(config, source, dataset_meta)
+    kept, own = [], []
+    for key in sorted(_normalized_keys(config)):
+        entry = saved.get(key)
+        if entry is None:
+            own.append(key)
+            continue
+        reason = moved.get(key) or _shape_change(entry, out.get(key))
+        if reason is not None:
+            logger.warning(
+                "GVLA: init_from=%s: %s %s, so it is normalised with this dataset's statistics",
+                source,
+                key,
+                reason,
+            )
+            own.append(key)
+            continue
+        out[key] = entry
+        kept.append(key)
+    logger.info(
+        "GVLA: init_from=%s: the normalizer keeps the source checkpoint's statistics (%s) for %s; this "
+        "dataset's for %s (--policy.renormalize=true takes every one from this dataset)",
+        source,
+        origin,
+        kept or "no feature",
+        own or "none",
+    )
+    return out
+
+
+def _shape_change(saved: dict[str, Any], theirs: Any) -> str | None:
+    """Why the source's statistics of a feature cannot stand for this dataset's (None: they can)."""
+    if not isinstance(theirs, dict):
+        return None
+    for stat in sorted(set(saved) & set(theirs) - {"count"}):
+        ours, other = np.shape(saved[stat]), np.shape(_as_array(theirs[stat]))
+        if ours != other:
+            return f"has {stat} of shape {ours} in the source checkpoint but {other} in this dataset"
+    return None
+
+
+def _layout_changes(config: GVLAConfig, source: str, dataset_meta: Any | None) -> dict[str, str]:
+    """Feature key -> how this run's state / action layout differs from the source checkpoint's."""
+    from .configuration_gvla import read_checkpoint_config
+
+    theirs = read_checkpoint_config(source).get("trained_layout") or {}
+    features = getattr(dataset_meta, "features", None)
+    ours = features_layout(features) if isinstance(features, dict) else (config.trained_layout or {})
+    out = {}
+    for what, key in LAYOUT_KEYS.items():
+        a, b = theirs.get(what), ours.get(what)
+        if not a or not b:
+            continue
+        named = a.get("names") is not None and b.get("names") is not None
+        if (
+            a.get("dim") != b.get("dim")
+            or a.get("layout") != b.get("layout")
+            or (named and a["names"] != b["names"])
+        ):
+            out[key] = f"is in the layout {describe(b)} here, {describe(a)} in the source checkpoint"
     return out
 
 
@@ -514,6 +672,15 @@ def make_gvla_pre_post_processors(
     if config.gripper_vocabulary is None or dataset_meta is not None:
         config.resolve_vocabulary(dataset_meta)
     language = config.gripper_tokenizer == "language"
+    if config.init_from and not config.renormalize:
+        # a new run from a checkpoint: lerobot-train hands this dataset's statistics, the weights
+        # were trained on the source's
+        dataset_stats = init_from_stats(config, dataset_stats, dataset_meta)
+    elif config.init_from:
+        logger.info(
+            "GVLA: init_from=%s, renormalize=true: the normalizer takes this dataset's statistics",
+            config.init_from,
+        )
     stats = sanitize_stats(dataset_stats, keys=_normalized_keys(config))
     relative_step = RelativeActionsProcessorStep(
         enabled=config.use_relative_actions,

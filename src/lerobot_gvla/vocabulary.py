@@ -11,7 +11,7 @@ One home for every rule that turns gripper indices into names and back:
 * :func:`check_ids_in_range`, :func:`check_dataset_ids`: the one range check of gripper ids.
 * :func:`fixed_gripper_ids`: the ``fixed_gripper`` fallback (a robot whose batches carry no ids).
 * :func:`adapt_instance_specs`, :func:`adaptation_sources`: which prompt rows an adapted instance
-  starts from.
+  starts from (the trained rows of its type).
 
 No function here ever assumes an order: a vocabulary is always declared by its source (a
 dataset's features, a checkpoint's config, an environment's ``gripper_vocabulary``).
@@ -438,37 +438,123 @@ def _check_model_vocabulary(config: GVLAConfig) -> None:
             )
 
 
-def adaptation_sources(config: GVLAConfig, known_instances: int | None = None) -> dict[int, list[int]]:
+def adaptation_sources(
+    config: GVLAConfig,
+    known_instances: int | None = None,
+    trained_grippers: Sequence[Mapping[str, str]] | None = None,
+    source: str | None = None,
+) -> dict[int, list[int]]:
     """For each adapted instance's row, the rows its instance prompt starts from (their mean).
 
-    The sources are the other instances of the same type that are not adapted themselves (and,
-    with ``known_instances``, were in the source checkpoint: rows below that count). This holds
-    whether or not the adapted instance was already in the vocabulary. An adapted instance whose
-    type has no such instance starts from every non-adapted known instance (with a warning).
+    A row is a candidate when its instance is not adapted itself and (with ``known_instances``) was
+    in the source checkpoint: rows below that count. With the source's ``trained_grippers`` (the
+    grippers its training data held) the sources are exactly the candidates of the adapted
+    instance's type that were trained: a vocabulary is the whole taxonomy by default, and the rows
+    of the instances that never saw data are still their random initialisation, so averaging them
+    in would start the new gripper from noise. When no trained row of its type exists, every
+    trained candidate (any type) is used, with a warning; when none is trained at all, the
+    adaptation is refused. With ``trained_grippers=None`` (a checkpoint saved before they were
+    recorded) which rows saw data is unknown: every candidate of the type is used, with a warning.
+    The choice is logged per adapted instance. ``source`` names the checkpoint in the messages.
     """
     names = config.gripper_vocabulary["instance"]
     types = config.gripper_instance_types
-    adapted = {name for name, _ in adapt_instance_specs(config.adapt_instances)}
+    adapted = list(dict.fromkeys(name for name, _ in adapt_instance_specs(config.adapt_instances)))
     limit = len(names) if known_instances is None else known_instances
     candidates = [j for j in range(min(limit, len(names))) if names[j] not in adapted]
+    where = f"checkpoint {source}" if source else "this run's vocabulary"
+    trained = None if trained_grippers is None else {str(g.get("instance")) for g in trained_grippers}
     out = {}
     for name in adapted:
-        i = names.index(name)
-        same = [j for j in candidates if types[names[j]] == types[name]]
-        if not same:
-            logger.warning(
-                "GVLA: adapted gripper %r has no other instance of type %r in the checkpoint; its prompt "
-                "starts from the mean of all known instances",
-                name,
-                types[name],
-            )
-            same = list(candidates)
-        if not same:
-            raise GripperVocabularyError(
-                f"adapt_instances: no known gripper instance to initialise {name!r} from"
-            )
-        out[i] = same
+        gtype = types[name]
+        same_type = [j for j in candidates if types[names[j]] == gtype]
+        if trained is None:
+            rows = _unrecorded_sources(name, gtype, same_type, candidates, names, source)
+        else:
+            rows = _trained_sources(name, gtype, same_type, candidates, names, trained, adapted, where)
+        out[names.index(name)] = rows
     return out
+
+
+def _trained_sources(
+    name: str,
+    gtype: str,
+    same_type: list[int],
+    candidates: list[int],
+    names: Sequence[str],
+    trained: set[str],
+    adapted: list[str],
+    where: str,
+) -> list[int]:
+    """The trained rows an adapted instance starts from (see :func:`adaptation_sources`)."""
+    rows = [j for j in same_type if names[j] in trained]
+    untrained = [names[j] for j in same_type if names[j] not in trained]
+    if rows:
+        logger.info(
+            "GVLA: adapted gripper instance %r (%s) starts from the mean of the trained %s instance rows %s "
+            "of %s; untrained rows left out: %s",
+            name,
+            gtype,
+            gtype,
+            [names[j] for j in rows],
+            where,
+            untrained or "none",
+        )
+        return rows
+    rows = [j for j in candidates if names[j] in trained]
+    if not rows:
+        known = sorted(n for n in trained if n in names)
+        # every trained instance is itself adapted here (else a candidate would have been found)
+        also = f"; {', '.join(n for n in known if n in adapted)} adapted in this run too" if known else ""
+        raise GripperVocabularyError(
+            f"adapt_instances: no trained gripper instance to initialise {name!r} ({gtype}) from: {where} "
+            f"trained on the instances {known or 'none'} (its trained_grippers{also}), and the "
+            f"rows of its other instances ({', '.join(names[j] for j in candidates) or 'none'}) never saw "
+            "data; start from a checkpoint trained on at least one other gripper instance"
+        )
+    logger.warning(
+        "GVLA: adapted gripper instance %r: %s trained no other %r instance (its %s rows %s are untrained); "
+        "its prompt starts from the mean of every trained instance row, of any type: %s",
+        name,
+        where,
+        gtype,
+        gtype,
+        untrained or "none",
+        [names[j] for j in rows],
+    )
+    return rows
+
+
+def _unrecorded_sources(
+    name: str,
+    gtype: str,
+    same_type: list[int],
+    candidates: list[int],
+    names: Sequence[str],
+    source: str | None,
+) -> list[int]:
+    """The rows of an adapted instance when which rows were trained is not known."""
+    rows = same_type or list(candidates)
+    if not rows:
+        raise GripperVocabularyError(
+            f"adapt_instances: no known gripper instance to initialise {name!r} from"
+        )
+    why = (
+        f"checkpoint {source} records no trained_grippers (saved before they were recorded), so which of "
+        "its rows saw data is unknown"
+        if source
+        else "this run has no --policy.init_from, so no row was trained"
+    )
+    which = f"its {gtype} instance rows" if same_type else f"every instance row (it has no other {gtype})"
+    logger.warning(
+        "GVLA: %s: adapted gripper instance %r (%s) starts from the mean of %s %s, trained or not",
+        why,
+        name,
+        gtype,
+        which,
+        [names[j] for j in rows],
+    )
+    return rows
 
 
 def check_checkpoint_fits(config: GVLAConfig, dataset_meta: Any | None) -> None:
