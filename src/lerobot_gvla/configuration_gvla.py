@@ -308,6 +308,10 @@ class GVLAConfig(PreTrainedConfig):
     # The repo ids of the datasets this checkpoint was trained on (those of an `init_from` source
     # first), recorded at training time so that the checkpoint's own model card names its data.
     trained_datasets: list[str] | None = None
+    # Whether the training data was recorded in the blind-gripper mode (its meta/miga.json's
+    # hide_gripper): such a checkpoint is evaluated with --env.hide_gripper=true only, a sighted one
+    # without it. None: not recorded (an older checkpoint, or data without meta/miga.json).
+    trained_hide_gripper: bool | None = None
 
     # --- adaptation -------------------------------------------------------------------------------------
     # Gripper instances to adapt to ("name", its type from the taxonomy or the dataset, or
@@ -419,6 +423,8 @@ class GVLAConfig(PreTrainedConfig):
             self.trained_grippers = [dict(g) for g in saved["trained_grippers"]]
         if saved.get("trained_datasets"):  # and so was its data
             self.trained_datasets = list(saved["trained_datasets"])
+        if saved.get("trained_hide_gripper") is not None:  # the new data must be of the same mode
+            self.trained_hide_gripper = bool(saved["trained_hide_gripper"])
         if self.n_action_steps > self.chunk_size:
             self.n_action_steps = min(saved.get("n_action_steps", self.chunk_size), self.chunk_size)
         self.init_from_applied = True

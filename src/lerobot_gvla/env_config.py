@@ -71,6 +71,14 @@ def fit_env_to_policy(
     """
     if not isinstance(env, MigaEnvConfig) or policy is None:
         return env
+    blind = getattr(policy, "trained_hide_gripper", None)
+    if blind is not None and bool(blind) != env.hide_gripper:
+        trained = "blind-gripper data (hide_gripper=true)" if blind else "sighted data (hide_gripper=false)"
+        raise MigaEnvConfigError(
+            f"--env.hide_gripper={str(env.hide_gripper).lower()}: the checkpoint was trained on {trained}, "
+            f"so its images and state would not be what it learned from; evaluate it with "
+            f"--env.hide_gripper={str(bool(blind)).lower()}"
+        )
     wanted = {
         key: ft
         for key, ft in (getattr(policy, "input_features", None) or {}).items()

@@ -334,6 +334,33 @@ def resolve_vocabulary(config: GVLAConfig, dataset_meta: Any | None = None) -> N
                 "with --policy.gripper_tokenizer=none"
             )
         config.trained_grippers = merge_grippers(config.trained_grippers, seen)
+    if dataset_meta is not None:
+        _record_hide_gripper(config, dataset_meta)
+
+
+def _record_hide_gripper(config: GVLAConfig, dataset_meta: Any) -> None:
+    """``trained_hide_gripper`` from the training dataset's ``meta/miga.json`` (blind-gripper data).
+
+    A checkpoint trained on blind data and one trained on sighted data see different images and
+    state dims; evaluation refuses the other mode, so the run records which it trained on.
+    """
+    import json
+
+    root = getattr(dataset_meta, "root", None)
+    path = Path(root) / MIGA_JSON if root is not None else None
+    if path is None or not path.is_file():
+        return
+    try:
+        hidden = bool(json.loads(path.read_text()).get("hide_gripper", False))
+    except (OSError, ValueError, AttributeError):
+        return  # an unreadable miga.json is reported by check_dataset_consistency
+    if config.trained_hide_gripper is not None and config.trained_hide_gripper != hidden:
+        raise GripperVocabularyError(
+            f"{dataset_label(dataset_meta)} was recorded with hide_gripper={str(hidden).lower()} but this "
+            f"checkpoint was trained with hide_gripper={str(config.trained_hide_gripper).lower()}: blind-gripper "
+            "and sighted data see different images and state; train on data of one mode"
+        )
+    config.trained_hide_gripper = hidden
 
 
 def _fixed_gripper_from_dataset(config: GVLAConfig, seen: list[dict[str, str]]) -> None:

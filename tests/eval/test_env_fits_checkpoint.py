@@ -106,3 +106,43 @@ def test_lerobot_eval_refuses_a_state_env_before_any_env_starts(tmp_path):
         .startswith("error: --env.obs_type=state: the env gives no camera")
     )
     assert "Making environment" not in proc.stderr + proc.stdout  # refused at config time
+
+
+@pytest.mark.parametrize("trained_blind", [True, False])
+def test_the_other_gripper_mode_than_the_checkpoints_is_refused(trained_blind):
+    policy = _policy(48)
+    policy.trained_hide_gripper = trained_blind
+    same = MigaEnvConfig(task="Minimal", image_size=48, hide_gripper=trained_blind)
+    assert fit_env_to_policy(same, policy) is same
+    other = MigaEnvConfig(task="Minimal", image_size=48, hide_gripper=not trained_blind)
+    with pytest.raises(MigaEnvConfigError) as err:
+        fit_env_to_policy(other, policy)
+    flag = str(trained_blind).lower()
+    assert str(err.value).startswith(
+        f"--env.hide_gripper={str(not trained_blind).lower()}: the checkpoint was"
+    )
+    assert str(err.value).endswith(f"evaluate it with --env.hide_gripper={flag}")
+    assert MigaEnvConfig(task="Minimal", hide_gripper=True).gym_kwargs["hide_gripper"] is True
+
+
+def test_training_records_whether_the_data_was_blind(tmp_path):
+    import json
+
+    from gvla_helpers import make_config, make_dataset
+    from lerobot.datasets import LeRobotDatasetMetadata
+
+    from lerobot_gvla.vocabulary import GripperVocabularyError
+
+    root = tmp_path / "ds"
+    make_dataset(root, episodes=2, frames=2)
+    cfg = make_config()
+    cfg.resolve_vocabulary(LeRobotDatasetMetadata("test/miga_tiny", root=root))
+    assert cfg.trained_hide_gripper is False  # a sighted dataset (no hide_gripper in its miga.json)
+    raw = json.loads((root / "meta" / "miga.json").read_text())
+    (root / "meta" / "miga.json").write_text(json.dumps({**raw, "hide_gripper": True}))
+    blind_meta = LeRobotDatasetMetadata("test/miga_tiny", root=root)
+    fresh = make_config()
+    fresh.resolve_vocabulary(blind_meta)
+    assert fresh.trained_hide_gripper is True
+    with pytest.raises(GripperVocabularyError, match=r"hide_gripper=true but this checkpoint was trained"):
+        cfg.resolve_vocabulary(blind_meta)  # a sighted checkpoint fine-tuned on blind data

@@ -96,6 +96,10 @@ class MigaInfo:
     #: features) or ``native`` (a tagged recording's own)
     state_layout: str = STATE_LAYOUT
     action_layout: str = ACTION_LAYOUT
+    #: True when the observations were recorded in the simulator's blind-gripper mode (the gripper
+    #: drawn by no camera, one wrist-camera pose, gripper-agnostic state dims): a policy trained on
+    #: them is evaluated with ``--env.hide_gripper=true``
+    hide_gripper: bool = False
     #: task name -> valid length of ``observation.environment_state`` (zero-padded to the longest)
     environment_state_dims: dict[str, int] = field(default_factory=dict)
     #: per-episode field -> column of LeRobot's episodes table
