@@ -11,35 +11,52 @@ Two datatrove pipeline steps carry the work:
 
 :func:`run_stages` builds the executors from :class:`ExecutorOptions`:
 
-* ``local``: :class:`datatrove.executor.LocalPipelineExecutor`, ``num_workers`` tasks at once
-  (``0`` / ``1``: one after the other in this process), then the merge in this process.
+* ``local``: :class:`LocalExecutor` (datatrove's local executor), ``num_workers`` tasks at once
+  (``0`` / ``1``: one after the other in this process), then the merge in this process. Its
+  worker processes die with the driver, ``kill -9`` included (:func:`die_with_driver`).
 * ``slurm``: :class:`datatrove.executor.SlurmPipelineExecutor`, a job array of shard tasks and a
   merge job that starts after the whole array succeeded (``afterok``). Submission needs ``sbatch``
-  on ``PATH``; the call returns once the jobs are submitted.
+  on ``PATH``; the call returns once the jobs are submitted. Their ids are recorded in the work
+  folder: while ``squeue`` still lists them, another run on the same root is refused
+  (:func:`live_slurm_jobs`).
 * ``ray``: :class:`datatrove.executor.RayPipelineExecutor` on the cluster at ``ray_address``
   (``None``: ``RAY_ADDRESS`` or a new local instance), then the merge on the driver. Needs the
   ``ray`` extra (``pip install 'lerobot_policy_gvla[ray]'``).
 
 Every option is checked by :meth:`ExecutorOptions.check` before any work, with an error that
-names the flag and what would be valid.
+names the flag and what would be valid. An error a task raises that ``miga-generate`` reports in
+one line (a full disk, a :class:`MigaFormatError`) reaches the console as that line only, not as
+datatrove's logged traceback (:func:`reported_in_one_line`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import errno
 import json
+import logging
 import math
 import os
 import re
 import shutil
 import signal
+import subprocess
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any, TextIO
 
+import multiprocess
+from datatrove.executor import LocalPipelineExecutor
 from datatrove.pipeline.base import PipelineStep
+from datatrove.utils.logging import logger as dt_logger
+from datatrove.utils.stats import PipelineStats
+from multiprocess.managers import SyncManager
 
 from lerobot_gvla.miga.generate import (
     ShardJob,
@@ -50,6 +67,8 @@ from lerobot_gvla.miga.generate import (
     write_shard,
 )
 from lerobot_gvla.miga.schema import MigaFormatError
+
+logger = logging.getLogger(__name__)
 
 EXECUTORS = ("local", "slurm", "ray")
 START_METHODS = ("spawn", "forkserver", "fork")
@@ -149,6 +168,8 @@ class ExecutorOptions:
             self._check_ray()
 
     def _check_slurm(self) -> None:
+        if not self.job_name or not self.job_name.strip():
+            raise MigaFormatError("--job_name must not be empty (the name of the Slurm job array)")
         if not self.partition:
             raise MigaFormatError("--executor=slurm needs --partition (the Slurm partition to submit to)")
         if not self.time:
@@ -183,6 +204,10 @@ class ExecutorOptions:
             raise MigaFormatError(
                 "--executor=ray needs Ray, which is not installed: pip install 'lerobot_policy_gvla[ray]'"
             ) from None
+        if not (isinstance(self.mem_per_cpu_gb, int | float) and math.isfinite(self.mem_per_cpu_gb)):
+            raise MigaFormatError(
+                f"--mem_per_cpu_gb must be a positive number of GB, got {self.mem_per_cpu_gb}"
+            )
         if self.mem_per_cpu_gb <= 0:
             raise MigaFormatError(f"--mem_per_cpu_gb must be positive, got {self.mem_per_cpu_gb}")
 
@@ -218,6 +243,43 @@ class ExecutorOptions:
 
 
 # --- pipeline steps ---------------------------------------------------------------------------------
+#: errno values of a full disk or quota: nothing more can be written, the log files included
+NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
+
+
+def task_log_path(parts_dir: str | os.PathLike, stage: str, rank: int) -> Path:
+    """The log file datatrove writes for task ``rank`` of ``stage``."""
+    return logs_dir(parts_dir, stage) / "logs" / f"task_{rank:05d}.log"
+
+
+@contextlib.contextmanager
+def reported_in_one_line(log_file: Path) -> Iterator[None]:
+    """Keep datatrove's traceback of an error that ``miga-generate`` reports in one line off stderr.
+
+    datatrove logs every exception of a task with loguru (a traceback of some 140 lines, local
+    variables included) to stderr and the task's log file, then re-raises it; the driver then
+    prints its own one line (:func:`lerobot_gvla.miga.scripts._common.run`) for a
+    :class:`MigaFormatError` or an :class:`OSError`. For those, the task's loguru sinks are
+    replaced before the exception reaches datatrove: the traceback goes to the task's log file
+    only, or nowhere on a full disk (a failed write to the log file would make loguru print its
+    own error on stderr instead). datatrove restores its default sink when the task ends.
+    """
+    try:
+        yield
+    except (MigaFormatError, OSError) as err:
+        from loguru import logger
+
+        logger.remove()
+        if not (isinstance(err, OSError) and err.errno in NO_SPACE):
+            with contextlib.suppress(OSError):
+                logger.add(
+                    log_file,
+                    level="DEBUG",
+                    format="{time:YYYY-MM-DD HH:mm:ss.SSS} | {level: <8} | {name}:{function}:{line} - {message}",
+                )
+        raise
+
+
 class GenerateShards(PipelineStep):
     """Task ``rank`` writes shard ``rank`` of the plan (one MiGA dataset)."""
 
@@ -236,13 +298,14 @@ class GenerateShards(PipelineStep):
                 f"the executor runs {world_size} tasks but the plan has {self.job.num_shards} shards"
             )
         quiet_codecs()
-        with self.track_time("shard"):
-            result = write_shard(self.job, rank)
-        self.stat_update("episodes", value=result["episodes"], unit="shard")
-        self.stat_update("frames", value=result["frames"], unit="shard")
-        path = results_path(self.job.parts_dir, rank)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(result))
+        with reported_in_one_line(task_log_path(self.job.parts_dir, "generate", rank)):
+            with self.track_time("shard"):
+                result = write_shard(self.job, rank)
+            self.stat_update("episodes", value=result["episodes"], unit="shard")
+            self.stat_update("frames", value=result["frames"], unit="shard")
+            path = results_path(self.job.parts_dir, rank)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(result))
 
 
 class MergeShards(PipelineStep):
@@ -262,7 +325,10 @@ class MergeShards(PipelineStep):
         from lerobot_gvla.miga.scripts._common import quiet_codecs
 
         quiet_codecs()
-        with self.track_time("merge"):
+        with (
+            reported_in_one_line(task_log_path(self.job.parts_dir, "aggregate", rank)),
+            self.track_time("merge"),
+        ):
             finish(
                 self.job,
                 self.root,
@@ -442,6 +508,100 @@ class _WorkerWatch(threading.Thread):
         self._halt.set()
 
 
+PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+
+
+def _gone(pid: int) -> bool:
+    """Whether process ``pid`` has ended (a zombie that its parent has not reaped yet included)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:
+        return False
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] in ("Z", "X")
+    except (OSError, IndexError):
+        return False
+
+
+def _watch_driver(driver_pid: int) -> None:
+    while not _gone(driver_pid):
+        time.sleep(0.5)
+    os._exit(1)
+
+
+def die_with_driver(driver_pid: int) -> None:
+    """Initialiser of the local executor's processes: end this process when the driver ends.
+
+    A ``kill -9`` of ``miga-generate`` used to leave its pool workers (blocked on the task queue,
+    whose write end each of them holds) and datatrove's manager process running with ppid 1,
+    holding the executor's log files open and surviving the re-run. On Linux the kernel sends
+    SIGKILL to this process when its parent ends (``PR_SET_PDEATHSIG``; with ``forkserver`` the
+    parent is the fork server, which ends with the driver); elsewhere a thread polls the driver.
+    SIGKILL: the shard being written is a ``.tmp`` staging that the re-run discards anyway.
+    """
+    armed = False
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            armed = libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0
+        except (OSError, AttributeError):
+            armed = False
+    if not armed:
+        threading.Thread(
+            target=_watch_driver, args=(driver_pid,), name="miga-driver-watch", daemon=True
+        ).start()
+    if _gone(driver_pid):  # the driver died before the signal was armed: no signal will come
+        os._exit(1)
+
+
+class LocalExecutor(LocalPipelineExecutor):
+    """datatrove's local executor whose worker processes and manager process die with the driver.
+
+    The same run as :meth:`LocalPipelineExecutor.run` (a ``multiprocess`` pool of ``workers``
+    processes, datatrove's manager for its free-rank queue and completion counter, the merged
+    stats), with :func:`die_with_driver` as the initialiser of every process it starts. One worker
+    runs the tasks in this process, as datatrove does: nothing there can be orphaned. (``depends``,
+    which miga-generate does not use, is left to datatrove's own run.)
+    """
+
+    def run(self) -> PipelineStats | None:
+        if self.workers == 1 or self.depends:
+            return super().run()
+        self._launched = True
+        local = range(self.local_rank_offset, self.local_rank_offset + self.local_tasks)
+        ranks = self.get_incomplete_ranks(local)
+        if not ranks:
+            dt_logger.info(f"Not doing anything as all {self.local_tasks} tasks have already been completed.")
+            return None
+        self.save_executor_as_json()
+        driver = os.getpid()
+        manager = SyncManager(ctx=multiprocess.get_context())  # what multiprocess.Manager() starts
+        manager.start(die_with_driver, (driver,))
+        try:
+            free_ranks = manager.Queue()
+            for i in range(self.workers):
+                free_ranks.put(i)
+            completed, completed_lock = manager.Value("i", self.local_tasks - len(ranks)), manager.Lock()
+            task = partial(
+                self._launch_run_for_rank,
+                ranks_q=free_ranks,
+                completed=completed,
+                completed_lock=completed_lock,
+            )
+            ctx = multiprocess.get_context(self.start_method)
+            with ctx.Pool(self.workers, initializer=die_with_driver, initargs=(driver,)) as pool:
+                stats = sum(pool.imap_unordered(task, ranks), start=PipelineStats())
+            with self.logging_dir.open("stats.json", "wt") as f:
+                stats.save_to_disk(f)
+            dt_logger.success(stats.get_repr(f"All {self.local_tasks} tasks"))
+            return stats
+        finally:
+            manager.shutdown()
+
+
 def _run_watched(gen, opts: ExecutorOptions, gen_logs: Path) -> None:
     """``gen.run()``; for a local pool, a worker that dies mid-shard becomes a one-line error."""
     workers = getattr(gen, "workers", 1)
@@ -473,10 +633,8 @@ def _generation_executor(job: ShardJob, ranks: list[int], todo: list[int], opts:
     logging_dir = str(logs_dir(job.parts_dir, "generate"))
     step = GenerateShards(job)
     if opts.executor == "local":
-        from datatrove.executor import LocalPipelineExecutor
-
         workers = max(1, min(opts.num_workers or 1, len(todo) or 1))
-        return LocalPipelineExecutor(
+        return LocalExecutor(
             [step],
             tasks=job.num_shards,
             workers=workers,
@@ -526,6 +684,52 @@ def _slurm_executor(
     )
 
 
+#: in the work folder: the Slurm jobs the last submission made (shard array, merge)
+SLURM_JOBS_FILE = "slurm_jobs.json"
+
+
+def live_slurm_jobs(parts_dir: str | os.PathLike) -> list[str]:
+    """Those of the Slurm jobs last submitted into ``parts_dir`` that are still queued or running.
+
+    The root's lock (:mod:`lerobot_gvla.miga.runlock`) covers a driver while it runs; a Slurm
+    submission returns at once and its jobs write the shards later, on other machines. A second
+    run on the same root meanwhile would submit (or run) the same unfinished shards again, two
+    tasks writing one shard's staging folder. ``squeue`` says whether the recorded jobs are still
+    there; where it cannot be asked (not a Slurm login node), a warning says so.
+    """
+    path = Path(parts_dir) / SLURM_JOBS_FILE
+    try:
+        ids = [str(i) for i in json.loads(path.read_text())["job_ids"] if i]
+    except (OSError, ValueError, KeyError, TypeError):
+        return []
+    if not ids:
+        return []
+    squeue = shutil.which("squeue")
+    if squeue is None:
+        logger.warning(
+            "cannot tell whether the Slurm jobs %s of %s still run (no squeue here)", ids, parts_dir
+        )
+        return []
+    try:
+        out = subprocess.run(
+            [squeue, "--noheader", "--format=%F", f"--jobs={','.join(ids)}"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+    except (OSError, subprocess.TimeoutExpired) as err:
+        logger.warning("cannot tell whether the Slurm jobs %s still run (squeue: %s)", ids, err)
+        return []
+    if out.returncode != 0:
+        if "invalid job id" not in out.stderr.lower():  # that one: Slurm has forgotten them, long done
+            logger.warning(
+                "cannot tell whether the Slurm jobs %s still run (squeue: %s)", ids, out.stderr.strip()
+            )
+        return []
+    listed = set(out.stdout.split())
+    return [i for i in ids if i in listed]
+
+
 def run_stages(
     job: ShardJob,
     root: str | os.PathLike,
@@ -544,8 +748,13 @@ def run_stages(
     ``progress``: episodes written / planned with a rate and an ETA on stderr while the shard
     tasks run (:class:`ProgressMonitor`; not for Slurm, whose jobs run after this call returns).
     """
-    from datatrove.executor import LocalPipelineExecutor
-
+    live = live_slurm_jobs(job.parts_dir)
+    if live:
+        ids = ",".join(live)
+        raise MigaFormatError(
+            f"the Slurm jobs {ids} of an earlier miga-generate into {root} are still queued or running; wait "
+            f"for them (squeue --jobs={ids}) or cancel them (scancel {' '.join(live)}), then re-run"
+        )
     gen_logs = logs_dir(job.parts_dir, "generate")
     merge_logs = logs_dir(job.parts_dir, "aggregate")
     merge_step = MergeShards(job, str(root), ranks, digest, keep_parts, validate)
@@ -569,6 +778,11 @@ def run_stages(
             skip_completed=False,
         )
         merge.run()  # submits the shard array first, then the merge with afterok on it
+        from lerobot_gvla.miga.atomic import atomic_write_text
+
+        atomic_write_text(
+            Path(job.parts_dir) / SLURM_JOBS_FILE, json.dumps({"job_ids": [gen.job_id, merge.job_id]})
+        )
         return {
             "status": "submitted",
             "executor": "slurm",

@@ -12,6 +12,10 @@ work folder.
 
 * Interrupted, a re-run with the same flags skips every shard datatrove recorded as complete,
   redoes the others and merges: no episode is lost or duplicated.
+* Every flag is checked (:func:`check_plan`) before anything is written: a refused command leaves
+  nothing behind that would refuse the corrected one.
+* One run at a time per ``root``: the driver holds a lock on ``<root>.miga-parts.lock``
+  (:mod:`lerobot_gvla.miga.runlock`) while it runs; a second run is refused, naming the first.
 * ``shard_index`` restricts a run to one shard, written as an independent dataset into
   ``root`` (the manual recipe for schedulers datatrove does not drive); merge such shards with
   ``miga-merge``.
@@ -22,9 +26,11 @@ work folder.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import logging
+import math
 import os
 import shutil
 import time
@@ -98,8 +104,96 @@ class Part:
         return f"part-{self.number:06d}"
 
 
+#: image sizes the simulator renders (``miga_envs.MigaEnv``); the synthetic source keeps to them too
+IMAGE_SIZES = (16, 2048)
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, int | np.integer) and not isinstance(value, bool)
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+
+
+def failure_modes() -> tuple[str, ...]:
+    """The failure modes the miga_envs experts can inject (``--failure_modes``)."""
+    try:
+        from miga_envs.experts import FAILURE_MODES
+    except ImportError as err:  # pragma: no cover - depends on the install
+        raise MigaFormatError(f"--source=expert needs the miga_envs package ({err})") from None
+    return tuple(FAILURE_MODES)
+
+
+def check_source_option(name: str, value: Any) -> None:
+    """Refuse an unusable value of source option ``name`` (the ``--<name>`` flag), naming the valid ones.
+
+    Each of these used to reach the shard tasks unchecked and fail there (a traceback, and a
+    ``plan.json`` left behind that then refused the corrected command) or, worse, be taken silently
+    (``--max_steps=0``: no cap; an unknown failure mode: the injected drop instead).
+    """
+    if name == "image_size":
+        lo, hi = IMAGE_SIZES
+        if value is not None and not (_is_int(value) and lo <= value <= hi):
+            raise MigaFormatError(
+                f"--image_size must be a whole number of pixels in [{lo}, {hi}], got {value!r}"
+            )
+    elif name == "noise":
+        if not (_is_number(value) and math.isfinite(value) and value >= 0):
+            raise MigaFormatError(
+                f"--noise must be a finite number >= 0 (0: the nominal demonstrations, 1: about 3 mm of "
+                f"action noise per step), got {value!r}"
+            )
+    elif name == "max_steps":
+        # 0 used to mean "no cap" by accident (a falsy cap fell back to the time limit): refused
+        if value is not None and not (_is_int(value) and value >= 1):
+            raise MigaFormatError(
+                f"--max_steps must be a whole number of control steps >= 1 (leave it out for the task's "
+                f"own time limit), got {value!r}"
+            )
+    elif name == "failure_modes":
+        valid = failure_modes()
+        names = [value] if isinstance(value, str) else list(value or [])
+        bad = [m for m in names if m not in valid]
+        if bad:
+            raise MigaFormatError(
+                f"unknown --failure_modes {', '.join(map(repr, bad))}; valid: {', '.join(valid)} "
+                f"(none given: failure demonstrations force the gripper open instead)"
+            )
+    elif name in ("fps", "steps_after_success"):
+        least = 1 if name == "fps" else 0
+        if not (_is_int(value) and value >= least):
+            raise MigaFormatError(f"{name} must be a whole number >= {least}, got {value!r}")
+    elif name == "episode_length":
+        pair = list(value) if isinstance(value, list | tuple) else []
+        if not (len(pair) == 2 and all(map(_is_int, pair)) and 1 <= pair[0] <= pair[1]):
+            raise MigaFormatError(
+                f"episode_length must be [shortest, longest] with 1 <= shortest <= longest, got {value!r}"
+            )
+
+
+def check_source_options(source: str, options: dict[str, Any]) -> None:
+    """Refuse options ``source`` does not take and unusable values, before anything is written."""
+    import inspect
+
+    from lerobot_gvla.miga.sources import SOURCES, check_source
+
+    check_source(source)
+    params = inspect.signature(SOURCES[source].__init__).parameters
+    valid = [p for p in params if p != "self"]
+    for name, value in options.items():
+        if name not in valid:
+            raise MigaFormatError(f"--source={source} takes no option {name!r}; valid: {', '.join(valid)}")
+        check_source_option(name, value)
+
+
 def check_plan(plan: GenerationPlan) -> None:
-    """Flag errors before any heavy work (DESIGN section 9)."""
+    """Flag errors before any heavy work (DESIGN section 9): nothing is written before this passes."""
+    if not (_is_int(plan.seed) and plan.seed >= 0):
+        raise MigaFormatError(f"--seed must be a whole number >= 0, got {plan.seed!r}")
+    if not (_is_int(plan.max_retries) and plan.max_retries >= 0):
+        raise MigaFormatError(f"--max_retries must be 0 (no retry) or more, got {plan.max_retries!r}")
+    check_source_options(plan.source, plan.source_options or {})
     tax = default_taxonomy()
     for kind, names, lookup in (
         ("platform", plan.platforms, tax.platform),
@@ -545,8 +639,14 @@ def generate(
     ``root`` is merged (and, with ``validate``, validated). ``progress``: episode progress on
     stderr while the shards run (episodes written / planned, rate, ETA; see
     :class:`lerobot_gvla.miga.executors.ProgressMonitor`).
+
+    Every option is checked before anything is written. While another run on the same ``root`` is
+    going (its lock, :mod:`lerobot_gvla.miga.runlock`) this one is refused with a
+    :class:`MigaFormatError` that names that run's process.
     """
-    from lerobot_gvla.miga.executors import ExecutorOptions, progress_interval, run_stages
+    from lerobot_gvla.miga.executors import ExecutorOptions, progress_interval
+    from lerobot_gvla.miga.runlock import generation_lock
+    from lerobot_gvla.miga.writer import ensure_writable_parent
 
     root = Path(root)
     opts = executor or ExecutorOptions(num_workers=num_workers, start_method=mp_start_method)
@@ -560,6 +660,44 @@ def generate(
         parts = make_parts(plan, cells)
         plan.num_shards = plan.num_shards or len(parts)
         bounds = shard_bounds(len(parts), plan.num_shards)
+        ensure_writable_parent(root)  # the lock file lives beside root
+    except BaseException:
+        source.close()
+        raise
+    # From here on this run owns root and its work folder: a second run on the same root is refused
+    # before it looks at either (the lock is the kernel's, so a killed run leaves no stale one).
+    with generation_lock(root):
+        return _generate_locked(
+            plan,
+            root,
+            source,
+            cells,
+            parts,
+            bounds,
+            opts,
+            keep_parts=keep_parts,
+            validate=validate,
+            progress=progress,
+        )
+
+
+def _generate_locked(
+    plan: GenerationPlan,
+    root: Path,
+    source,
+    cells: list[Cell],
+    parts: list[Part],
+    bounds: list[tuple[int, int]],
+    opts: ExecutorOptions,
+    *,
+    keep_parts: bool,
+    validate: bool,
+    progress: bool,
+) -> dict[str, Any]:
+    """:func:`generate` once the plan is checked and the root's lock is held."""
+    from lerobot_gvla.miga.executors import run_stages
+
+    try:
         for cell_key, reason in plan.skipped.items():
             logger.warning("skipping %s: %s", cell_key, reason)
         digest = plan.digest()
@@ -576,9 +714,8 @@ def generate(
             logger.info("%s is already complete (plan %s): nothing to do", root, digest)
             return {"root": str(root), "status": "complete", "new_episodes": 0}
 
-        from lerobot_gvla.miga.writer import clean_stale_staging, ensure_writable_parent
+        from lerobot_gvla.miga.writer import clean_stale_staging
 
-        ensure_writable_parent(root)
         layout, env_dims = plan_layout(source, cells)  # env errors surface here, before any work
     finally:
         source.close()
@@ -620,7 +757,13 @@ def generate(
         len(ranks),
         opts.executor,
     )
-    summary = run_stages(
-        job, root, ranks, opts, digest=digest, keep_parts=keep_parts, validate=validate, progress=progress
-    )
+    try:
+        summary = run_stages(
+            job, root, ranks, opts, digest=digest, keep_parts=keep_parts, validate=validate, progress=progress
+        )
+    except OSError as err:
+        if err.errno in (errno.ENOSPC, errno.EDQUOT) and not err.filename:
+            # pyarrow / the encoders name no file: name the folder that filled up, not "the output"
+            raise OSError(err.errno, os.strerror(err.errno), str(parts_dir)) from err
+        raise
     return {"root": str(root), **summary}

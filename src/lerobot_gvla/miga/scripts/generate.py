@@ -54,9 +54,11 @@ class GenerateConfig:
     action_layout: str = "eef_delta"
     # expert action noise
     noise: float = 0.0
-    # failure modes of the miga_envs experts used for failure demonstrations (first that applies)
+    # failure modes of the miga_envs experts used for failure demonstrations (first that applies):
+    # early_release, missed_grasp, wrong_strategy; none given or none that applies to a task /
+    # gripper: the gripper is forced open a few steps after it closes (an injected drop)
     failure_modes: list[str] = field(default_factory=lambda: ["early_release", "missed_grasp"])
-    # cap on control steps per episode (default: the task's time limit)
+    # cap on control steps per episode, >= 1 (default: the task's time limit)
     max_steps: int | None = None
     # retries (new derived seeds) of an episode that fails without an injected failure
     max_retries: int = 2
@@ -104,7 +106,7 @@ class GenerateConfig:
 
 def _body(cfg: GenerateConfig) -> int:
     from lerobot_gvla.miga.executors import ExecutorOptions
-    from lerobot_gvla.miga.generate import GenerationPlan, generate
+    from lerobot_gvla.miga.generate import GenerationPlan, check_source_option, generate
     from lerobot_gvla.miga.hub import push_dataset
     from lerobot_gvla.miga.schema import MigaFormatError
     from lerobot_gvla.miga.sources import check_source
@@ -112,6 +114,10 @@ def _body(cfg: GenerateConfig) -> int:
     if not cfg.repo_id:
         raise MigaFormatError("--repo_id is required")
     check_source(cfg.source)
+    # the synthetic source takes neither: a value no source could take is refused all the same
+    # (the other options are checked with the plan, before anything is written)
+    check_source_option("noise", cfg.noise)
+    check_source_option("max_steps", cfg.max_steps)
     root = cfg.root
     if root is None:
         from lerobot.utils.constants import HF_LEROBOT_HOME
