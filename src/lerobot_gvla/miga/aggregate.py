@@ -139,7 +139,15 @@ def merge_infos(
     taxonomy = taxonomy or default_taxonomy()
     if not infos:
         raise MigaFormatError("nothing to merge: no source dataset given")
-    for attr in ("state_layout", "action_layout", "cameras", "depth_cameras", "descriptor_fields"):
+    # hide_gripper: blind-gripper and sighted episodes see different images and state dims
+    for attr in (
+        "state_layout",
+        "action_layout",
+        "cameras",
+        "depth_cameras",
+        "descriptor_fields",
+        "hide_gripper",
+    ):
         values = {str(getattr(info, attr)) for info in infos}
         if len(values) > 1:
             raise MigaFormatError(f"cannot merge: the sources differ in {attr} ({sorted(values)})")
@@ -175,6 +183,7 @@ def merge_infos(
     first = infos[0]
     merged.cameras, merged.depth_cameras = list(first.cameras), list(first.depth_cameras)
     merged.state_layout, merged.action_layout = first.state_layout, first.action_layout
+    merged.hide_gripper = first.hide_gripper
     for info in infos:
         for task, dim in info.environment_state_dims.items():
             if merged.environment_state_dims.get(task, dim) != dim:

@@ -151,6 +151,9 @@ def check_source_option(name: str, value: Any) -> None:
                 f"--max_steps must be a whole number of control steps >= 1 (leave it out for the task's "
                 f"own time limit), got {value!r}"
             )
+    elif name == "hide_gripper":
+        if not isinstance(value, bool):
+            raise MigaFormatError(f"--hide_gripper must be true or false, got {value!r}")
     elif name == "failure_modes":
         valid = failure_modes()
         names = [value] if isinstance(value, str) else list(value or [])
@@ -455,6 +458,7 @@ def write_shard(job: ShardJob, index: int) -> dict[str, Any]:
     layout = job.layout
     # every shard uses the whole taxonomy's vocabularies: shards have identical features
     info = MigaInfo.for_vocabulary(job.vocabulary, job.substep_vocabulary)
+    info.hide_gripper = bool(getattr(source, "hide_gripper", False))  # the blind-gripper mode
     if layout.env_state_dim:
         info.environment_state_dims = dict(job.env_dims)
     delay = float(os.environ.get("MIGA_GENERATE_TEST_DELAY_S") or 0)  # the kill-and-resume test

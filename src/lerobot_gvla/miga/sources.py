@@ -345,14 +345,22 @@ class ExpertSource(EpisodeSource):
         env_kwargs: dict[str, Any] | None = None,
         failure_modes: tuple[str, ...] | list[str] = ("early_release", "missed_grasp"),
         action_layout: str = "eef_delta",
+        hide_gripper: bool = False,
     ) -> None:
         _check_action_layout(action_layout)
+        if "hide_gripper" in (env_kwargs or {}):
+            raise MigaFormatError(
+                "give the blind-gripper mode as hide_gripper (--hide_gripper), not in env_kwargs: the "
+                "dataset's meta/miga.json records it"
+            )
         if "action_layout" in (env_kwargs or {}):
             raise MigaFormatError(
                 "give the layout as action_layout (--action_layout), not in env_kwargs: the experts drive "
                 "the eef_delta layout and the source records the one asked for"
             )
         self.action_layout = action_layout
+        #: the simulator's blind-gripper mode (recorded in meta/miga.json as hide_gripper)
+        self.hide_gripper = bool(hide_gripper)
         self.failure_modes = tuple(failure_modes)
         self.image_size = image_size
         self.render = render
@@ -398,6 +406,8 @@ class ExpertSource(EpisodeSource):
 
         env_id = self._tasks()[cell.task]["id"]  # importing miga_envs registered the ids
         kwargs = {"platform": cell.platform, "gripper": cell.gripper, **self.env_kwargs}
+        if self.hide_gripper:
+            kwargs["hide_gripper"] = True
         if action_layout is not None:  # the layout probe (the experts drive eef_delta)
             kwargs["action_layout"] = action_layout
         if self.render:

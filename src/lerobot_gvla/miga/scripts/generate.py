@@ -52,6 +52,10 @@ class GenerateConfig:
     # (LeRobot's <joint>.pos layout of the arm: measured joints and servo targets in degrees, then
     # gripper.pos 0..100; one platform per dataset; the expert source)
     action_layout: str = "eef_delta"
+    # the simulator's blind-gripper mode (the expert source): the gripper drawn by no camera, one
+    # wrist-camera pose for every gripper, gripper-agnostic state dims; recorded in meta/miga.json
+    # (hide_gripper), so that a policy trained on it is evaluated with --env.hide_gripper=true
+    hide_gripper: bool = False
     # expert action noise
     noise: float = 0.0
     # failure modes of the miga_envs experts used for failure demonstrations (first that applies):
@@ -161,6 +165,8 @@ def _body(cfg: GenerateConfig) -> int:
             options["failure_modes"] = list(cfg.failure_modes)
     if cfg.action_layout != "eef_delta":  # the default leaves the plan (and its digest) as it was
         options["action_layout"] = cfg.action_layout
+    if cfg.hide_gripper:  # likewise
+        options["hide_gripper"] = True
     plan = GenerationPlan(
         repo_id=cfg.repo_id,
         tasks=list(cfg.tasks),
