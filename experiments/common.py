@@ -380,8 +380,10 @@ def generate(
     episodes: int,
     seed: int,
     failure_rate: float | None = None,
+    extra: Sequence[str] = (),
 ) -> tuple[str, Path]:
-    """``miga-generate`` of expert demonstrations; returns ``(repo_id, root)``."""
+    """``miga-generate`` of expert demonstrations (``extra``: more flags, e.g. ``--hide_gripper=true``);
+    returns ``(repo_id, root)``."""
     repo_id = DEFAULT_REPO_ID
     args = [
         f"--repo_id={repo_id}",
@@ -396,6 +398,7 @@ def generate(
     ]
     if failure_rate is not None:
         args.append(f"--failure_rate={failure_rate}")
+    args += list(extra)
     return repo_id, runner.step("generate", label, "miga-generate", args, "--root")
 
 

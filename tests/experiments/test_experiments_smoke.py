@@ -21,9 +21,16 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from experiments import adaptation, common, probing, table2, table3, table4  # noqa: E402
+from experiments import adaptation, blind, common, probing, table2, table3, table4  # noqa: E402
 
-DRIVERS = {"table2": table2, "table3": table3, "table4": table4, "probing": probing, "adaptation": adaptation}
+DRIVERS = {
+    "table2": table2,
+    "table3": table3,
+    "table4": table4,
+    "probing": probing,
+    "adaptation": adaptation,
+    "blind": blind,
+}
 
 
 # --- numbers -------------------------------------------------------------------------------------------
@@ -271,6 +278,8 @@ MINI_STEPS = {
     # data; 2 base arms x 3 seeds; 3 scenarios x (data + 2 arms x 3 seeds x (adapt, eval));
     # zero-shot: 2 base arms x 3 seeds x eval on the novel object variant
     "adaptation": 1 + 2 * 3 + 3 * (1 + 2 * 3 * 2) + 2 * 3,
+    # blind data + blind held-out; 4 arms x 3 seeds x (train, eval trained, eval zero-shot, analyze)
+    "blind": 2 + 4 * 3 * 4,
 }
 
 
@@ -337,13 +346,14 @@ def smoke(tmp_path_factory):
     return run_twice
 
 
-#: Why three of the five smoke runs are slow-marked: each step is a console script whose start-up
+#: Why four of the six smoke runs are slow-marked: each step is a console script whose start-up
 #: alone (torch, LeRobot, MuJoCo) takes 10-30 s on a shared 2-core machine, so the five drivers' 22
 #: steps take about 7 minutes. The default run keeps table2 and table4 (between them every step
 #: kind: generate, train, adapt with init_from / adapt_instances / train_mode=gripper, eval,
 #: analyze, and resume); the plan tests above build every driver's steps at mini and full scale
-#: and parse their policy flags. ``pytest -m slow tests/experiments`` runs the other three.
-SLOW_NOTE = "table3 / probing / adaptation end to end"
+#: and parse their policy flags; the blind driver's table and checks are unit-tested in
+#: test_blind_experiment.py. ``pytest -m slow tests/experiments`` runs the other four.
+SLOW_NOTE = "table3 / probing / adaptation / blind end to end"
 
 
 def _table(out: Path, name: str) -> dict:
@@ -553,3 +563,19 @@ def test_only_experiments_that_evaluate_name_the_evaluation_seeds(tmp_path):
 
     assert "evaluation: miga-benchmark protocol seeds from --seed=1000" in last_note(table2, "t2")
     assert last_note(table3, "t3") == "scale mini, training seeds [0]"  # analyses only
+
+
+@pytest.mark.slow  # see SLOW_NOTE
+def test_blind_smoke(smoke):
+    out, first = smoke("blind")
+    table = _table(out, "blind")
+    rows = _rows(table)
+    assert list(rows) == ["gvla", "none"]  # the smoke scale's arms
+    for cells in rows.values():
+        assert cells["SR trained"]["n"] == 2 and cells["SR zero-shot"]["n"] == 2
+    assert rows["gvla"]["Δ trained vs none"]["n_pairs"] == 2
+    generate = [s for s in first["steps"] if s["kind"] == "generate"]
+    assert generate and all("--hide_gripper=true" in s["args"] for s in generate)
+    evals = [s for s in first["steps"] if s["kind"] == "eval"]
+    assert evals and all("--env.hide_gripper=true" in s["args"] for s in evals)
+    assert table["preregistered"]["written"].startswith("2026-12-25")

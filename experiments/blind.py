@@ -1,0 +1,232 @@
+"""The blind-gripper experiment: does knowing the gripper help where the gripper cannot be seen?
+
+On a task where each gripper fails with the other's strategy (``configs/blind.json`` says which
+and why), the demonstrations are recorded and the policies evaluated in the simulator's
+blind-gripper mode (``miga-generate --hide_gripper=true``, ``--env.hide_gripper=true``): the
+gripper is drawn by no camera, the wrist camera has one pose for every gripper and the state's
+gripper dims are the same for every gripper. A policy then knows which gripper it drives only
+through what it is told: GVLA's gripper tokens, the gripper description (``language``), or nothing
+(``none``, ``padding``).
+
+Per arm and training seed: ``lerobot-train`` on the blind training data, ``miga-benchmark`` on the
+trained cells and on the zero-shot cells (an unseen instance of each trained type), ``gvla-analyze``
+on a blind held-out split. The table gives per-gripper and pooled success rates (95 % Wilson), the
+paired difference of each arm against ``none`` (training seeds x protocol episodes,
+``experiments/stats.py``), the manipulation checks (padding's training gripper accuracy, the
+controls' probe accuracy: near chance, or the blind mode leaks) and the contact modes of the
+rollouts. The pre-registered expectations are in ``configs/blind.json``, written before any run,
+and are copied into the table's notes with what the run measured.
+
+    python -m experiments.blind --scale=mini --seeds=0,1,2
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from experiments import common
+from experiments.table2 import merge_cells
+
+NAME = "blind"
+BLIND_DATA = ("--hide_gripper=true",)
+BLIND_ENV = ("--env.hide_gripper=true",)
+
+
+def logged_gripper_accuracy(log: Path) -> float | None:
+    """The last ``gripper_acc`` that ``lerobot-train`` logged (the gripper head's type accuracy on the
+    training batches of its last log period), or None when it logged none."""
+    if not log.is_file():
+        return None
+    values = re.findall(r"(?<![\w/])gripper_acc:([-0-9.e]+)", log.read_text(errors="replace"))
+    return float(values[-1]) if values else None
+
+
+def mean_lpa(analysis: Mapping[str, Any] | None) -> float | None:
+    """The probe accuracy of the gripper type, averaged over the analysed layers."""
+    values = [layer.get("lpa") for layer in (analysis or {}).get("layers", [])]
+    values = [float(v) for v in values if isinstance(v, int | float)]
+    return sum(values) / len(values) if values else None
+
+
+def check_manipulation(
+    checks: Mapping[str, Any],
+    train_acc: Mapping[str, Sequence[float | None]],
+    lpa: Mapping[str, Sequence[float | None]],
+) -> list[str]:
+    """The pre-registered manipulation checks against what was measured: one line each, PASS / FAIL /
+    not measured (a FAIL means the blind mode leaked and the run is not interpreted)."""
+    out = []
+    acc_max = float(checks["padding_train_gripper_accuracy_max"])
+    acc = [a for a in train_acc.get("padding", []) if a is not None]
+    if acc:
+        verdict = "PASS" if max(acc) <= acc_max else "FAIL"
+        out.append(f"{verdict}: padding's training gripper accuracy {acc} (max allowed {acc_max})")
+    else:
+        out.append("not measured: padding's training gripper accuracy (no padding arm or no log)")
+    lpa_max = float(checks["control_lpa_max"])
+    for arm in ("none", "padding"):
+        vals = [v for v in lpa.get(arm, []) if v is not None]
+        if vals:
+            verdict = "PASS" if max(vals) <= lpa_max else "FAIL"
+            out.append(
+                f"{verdict}: {arm}'s mean probe accuracy of the gripper type {vals} (max allowed {lpa_max})"
+            )
+        else:
+            out.append(f"not measured: {arm}'s probe accuracy")
+    return out
+
+
+def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
+    args = common.parse_args(NAME, __doc__, argv)
+    cfg, runner, seeds = common.setup(NAME, args)
+    own = json.loads((common.CONFIG_DIR / f"{NAME}.json").read_text())
+    arms = list(cfg.get("arms") or own["arms"])
+    baseline = own["baseline"]
+    if baseline not in arms:
+        raise common.ExperimentError(f"configs/{NAME}.json: the baseline {baseline!r} is not an arm ({arms})")
+    trained, zero_shot = list(cfg["grippers"]), list(cfg["zero_shot"])
+    if cfg.get("dataset_override"):
+        data = (cfg["dataset_repo_id"], Path(cfg["dataset_override"]))
+    else:
+        data = common.generate(
+            runner,
+            cfg,
+            "blind_train_data",
+            cfg["tasks"],
+            trained,
+            cfg["episodes_per_cell"],
+            0,
+            extra=BLIND_DATA,
+        )
+    heldout = common.generate(
+        runner,
+        cfg,
+        "blind_heldout_data",
+        cfg["tasks"],
+        trained + zero_shot,
+        max(1, int(cfg["heldout_episodes"])),
+        1,
+        failure_rate=0.0,
+        extra=BLIND_DATA,
+    )
+    results: dict[str, dict[str, list]] = {"trained": {}, "zero_shot": {}}
+    episodes: dict[str, dict[str, list]] = {"trained": {}, "zero_shot": {}}
+    train_acc: dict[str, list[float | None]] = {}
+    analyses: dict[str, list[dict[str, Any] | None]] = {}
+    strategies: dict[str, dict[str, dict[str, int]]] = {}
+    for arm in arms:
+        traces: dict[str, list] = {}
+        for split in results:
+            results[split][arm], episodes[split][arm] = [], []
+        train_acc[arm], analyses[arm] = [], []
+        for seed in seeds:
+            ckpt = common.train(
+                runner, f"{arm} seed {seed}", common.train_args(cfg, data, seed, tokenizer=arm)
+            )
+            log = ckpt.parents[2].with_suffix(".log")  # <store>/train/<hash>.log beside the run folder
+            train_acc[arm].append(logged_gripper_accuracy(log))
+            for split, grippers in (("trained", trained), ("zero_shot", zero_shot)):
+                got: dict[str, dict[int, bool]] = {}
+                cells = common.evaluate(
+                    runner,
+                    cfg,
+                    f"{arm} seed {seed} {split}",
+                    ckpt,
+                    cfg["eval_task"],
+                    grippers,
+                    extra=BLIND_ENV,
+                    traces=traces,
+                    episodes=got,
+                )
+                results[split][arm].append(cells)
+                episodes[split][arm].append(got if cells is not None else None)
+            analyses[arm].append(common.analyze(runner, cfg, f"{arm} seed {seed}", ckpt, heldout))
+        strategies[arm] = common.strategy_summary(traces)
+    columns, rows = (
+        ([], [])
+        if runner.incomplete
+        else table_rows(arms, baseline, seeds, results, episodes, train_acc, analyses)
+    )
+    pre = own["preregistered"]
+    checks = (
+        []
+        if runner.incomplete
+        else check_manipulation(
+            pre["manipulation_checks"], train_acc, {arm: [mean_lpa(a) for a in analyses[arm]] for arm in arms}
+        )
+    )
+    table = {
+        "title": "Blind-gripper experiment: success rate (%) when the gripper is hidden from cameras and state",
+        "columns": columns,
+        "rows": rows,
+        "ylabel": "success rate (%)",
+        "plot_columns": [c for c in columns if c.startswith("SR ")],
+        "notes": [
+            f"task {cfg['eval_task']}, trained grippers {trained}, zero-shot {zero_shot}, on {cfg['platforms']}; "
+            f"{cfg['episodes_per_cell']} blind demonstrations per cell, {cfg['steps']} steps at batch {cfg['batch_size']}",
+            "SR cells: seeds pooled, 95 % Wilson interval (successes/episodes); Δ cells: the arm minus "
+            f"{baseline} on the same episodes (paired by training seed, cell and protocol seed) [95 % two-level "
+            "bootstrap] p = exact sign-flip test on the per-seed differences (floor 2/2^seeds)",
+            "manipulation checks (pre-registered; a FAIL means the blind mode leaks the gripper): "
+            + "; ".join(checks),
+            "pre-registered expectations: " + " | ".join(pre["expected_signature"]),
+            *common.strategy_notes(strategies),
+        ],
+        "strategies": strategies,
+        "preregistered": pre,
+        "manipulation_checks": checks,
+    }
+    common.finish(runner, NAME, table, cfg, seeds)
+    return table
+
+
+def table_rows(
+    arms: Sequence[str],
+    baseline: str,
+    seeds: Sequence[int],
+    results: Mapping[str, Mapping[str, list]],
+    episodes: Mapping[str, Mapping[str, list]],
+    train_acc: Mapping[str, Sequence[float | None]],
+    analyses: Mapping[str, Sequence[Mapping[str, Any] | None]],
+) -> tuple[list[str], list[dict[str, Any]]]:
+    """One row per arm: SR per trained cell, pooled, zero-shot; the paired Δ against ``baseline``;
+    training gripper accuracy, probe accuracy, CAPD and GCS (mean +- std over seeds)."""
+    columns: list[str] = []
+    rows = []
+    for arm in arms:
+        cells: dict[str, Any] = {}
+        merged = merge_cells(results["trained"][arm])
+        for cell, outcomes in sorted(merged.items()):
+            cells[f"SR {cell.split('__')[-1]}"] = common.sr_cell(sum(outcomes), len(outcomes))
+        pooled = [o for outcomes in merged.values() for o in outcomes]
+        cells["SR trained"] = common.sr_cell(sum(pooled), len(pooled)) if pooled else None
+        zero = [o for outcomes in merge_cells(results["zero_shot"][arm]).values() for o in outcomes]
+        cells["SR zero-shot"] = common.sr_cell(sum(zero), len(zero)) if zero else None
+        if arm != baseline:
+            for split, column in (("trained", "Δ trained"), ("zero_shot", "Δ zero-shot")):
+                cells[f"{column} vs {baseline}"] = common.paired_cell(
+                    episodes[split][arm], episodes[split][baseline], seeds, names=(arm, baseline)
+                )
+        cells["train gripper acc"] = common.mean_cell(train_acc[arm])
+        cells["LPA (mean over layers)"] = common.mean_cell(mean_lpa(a) for a in analyses[arm])
+        for column, key in (("CAPD", ("capd", "overall")), ("GCS", ("gcs", "mean"))):
+            cells[column] = common.mean_cell(
+                (a or {}).get(key[0], {}).get(key[1]) if isinstance((a or {}).get(key[0]), dict) else None
+                for a in analyses[arm]
+            )
+        columns += [c for c in cells if c not in columns]
+        rows.append({"label": arm, "cells": cells})
+    return columns, rows
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return common.main_wrapper(run, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,80 @@
+"""The blind experiment's own pieces on constructed inputs: the manipulation checks, the logged
+gripper accuracy, and the table rows (per-gripper, pooled, zero-shot, paired against ``none``)."""
+
+from __future__ import annotations
+
+import json
+
+from experiments import blind, common
+
+
+def test_manipulation_checks_pass_fail_and_not_measured():
+    checks = {"padding_train_gripper_accuracy_max": 0.65, "control_lpa_max": 0.65}
+    lines = blind.check_manipulation(checks, {"padding": [0.5, 0.6]}, {"none": [0.52], "padding": [0.9]})
+    assert lines[0].startswith("PASS: padding's training gripper accuracy [0.5, 0.6]")
+    assert lines[1].startswith("PASS: none's mean probe accuracy")
+    assert lines[2].startswith("FAIL: padding's mean probe accuracy of the gripper type [0.9]")
+    leak = blind.check_manipulation(checks, {"padding": [0.5, 0.97]}, {})
+    assert leak[0].startswith("FAIL: padding's training gripper accuracy")
+    assert leak[1] == "not measured: none's probe accuracy"
+
+
+def test_logged_gripper_accuracy_is_the_last_value(tmp_path):
+    log = tmp_path / "train.log"
+    log.write_text("step:5 loss:1.0 gripper_acc:0.250 x\nstep:10 loss:0.5 gripper_acc:0.875 lr:1e-4\n")
+    assert blind.logged_gripper_accuracy(log) == 0.875
+    log.write_text("step:5 loss:1.0\n")
+    assert blind.logged_gripper_accuracy(log) is None
+    assert blind.logged_gripper_accuracy(tmp_path / "missing.log") is None
+
+
+def test_table_rows_pair_each_arm_with_none():
+    cells = ("LowShelf__franka_panda__franka_hand", "LowShelf__franka_panda__ur10_suction_cup")
+    seeds = [0, 1]
+    protocol = range(4)
+
+    def arm(success_on: set[str]) -> tuple[list, list]:
+        results, episodes = [], []
+        for _ in seeds:
+            episodes.append({c: {p: c in success_on for p in protocol} for c in cells})
+            results.append({c: [c in success_on] * len(protocol) for c in cells})
+        return results, episodes
+
+    g_res, g_ep = arm(set(cells))  # gvla: both grippers succeed
+    n_res, n_ep = arm({cells[0]})  # none: one strategy, the jaw's, for both
+    results = {"trained": {"gvla": g_res, "none": n_res}, "zero_shot": {"gvla": g_res, "none": n_res}}
+    episodes = {"trained": {"gvla": g_ep, "none": n_ep}, "zero_shot": {"gvla": g_ep, "none": n_ep}}
+    analyses = {
+        "gvla": [{"layers": [{"lpa": 0.9}, {"lpa": 1.0}], "capd": {"overall": 0.4}}] * 2,
+        "none": [None, None],
+    }
+    columns, rows = blind.table_rows(
+        ["gvla", "none"],
+        "none",
+        seeds,
+        results,
+        episodes,
+        {"gvla": [0.9, 1.0], "none": [None, None]},
+        analyses,
+    )
+    by = {r["label"]: r["cells"] for r in rows}
+    assert by["none"]["SR franka_hand"]["k"] == 8 and by["none"]["SR ur10_suction_cup"]["k"] == 0
+    assert by["gvla"]["SR trained"]["k"] == 16 and by["none"]["SR trained"]["n"] == 16
+    delta = by["gvla"]["Δ trained vs none"]
+    assert delta["diff"] == 50.0 and delta["n_pairs"] == 16 and delta["n_training_seeds"] == 2
+    assert "Δ trained vs none" not in by["none"]
+    assert (
+        by["gvla"]["LPA (mean over layers)"]["mean"] == 0.95 and by["none"]["LPA (mean over layers)"] is None
+    )
+    assert by["gvla"]["CAPD"]["mean"] == 0.4
+    assert columns[:3] == ["SR franka_hand", "SR ur10_suction_cup", "SR trained"]
+    json.dumps(rows)  # the table's JSON takes it
+    assert common.format_cell(delta).startswith("+50.0 [")
+
+
+def test_the_preregistration_is_in_the_config():
+    cfg = json.loads((common.CONFIG_DIR / "blind.json").read_text())
+    pre = cfg["preregistered"]
+    assert pre["manipulation_checks"]["padding_train_gripper_accuracy_max"] < 1
+    assert any("paired difference" in e for e in pre["expected_signature"])
+    assert cfg["arms"] == ["gvla", "none", "padding", "language"] and cfg["baseline"] == "none"
