@@ -125,9 +125,11 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
             results[split][arm], episodes[split][arm] = [], []
         train_acc[arm], analyses[arm] = [], []
         for seed in seeds:
-            ckpt = common.train(
-                runner, f"{arm} seed {seed}", common.train_args(cfg, data, seed, tokenizer=arm)
-            )
+            # padding gets the gripper head as the manipulation check: it classifies the gripper type
+            # from its image features alone, which a blind mode that works leaves at chance
+            policy = ["--policy.use_gripper_head=true"] if arm == "padding" else []
+            targs = common.train_args(cfg, data, seed, tokenizer=arm, policy=policy)
+            ckpt = common.train(runner, f"{arm} seed {seed}", targs)
             log = ckpt.parents[2].with_suffix(".log")  # <store>/train/<hash>.log beside the run folder
             train_acc[arm].append(logged_gripper_accuracy(log))
             for split, grippers in (("trained", trained), ("zero_shot", zero_shot)):

@@ -91,8 +91,9 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "separate_axes": True,
         "paper": {f"{PAPER_LABELS[k]} (paper)": v for k, v in paper.items()},
         "notes": [
-            "PE: mean absolute action error in dataset units (lower is better); CAPD: counterfactual "
-            "divergence of the action chunk across grippers (higher: the gripper matters more); GCS: "
+            "PE: mean absolute action error in the checkpoint's normalised action space (lower is better; "
+            "analysis.json keeps pe_raw in dataset units and the per-dimension errors); CAPD: counterfactual "
+            "divergence of the normalised action chunk across grippers (higher: the gripper matters more); GCS: "
             "LPA(true identity) - LPA(fixed identity), mean over layers; type clustering: within-type "
             "minus across-type cosine similarity of the gripper encodings (Fig. 2; heatmaps in heatmaps/)",
             "the paper does not say whether its baseline tokenizers had the MoA; both settings are run here",

@@ -276,7 +276,10 @@ class GVLAConfig(PreTrainedConfig):
     # --- loss ------------------------------------------------------------------------------------------
     lambda_gripper: float = 0.1
     lambda_lb: float = 0.01
-    use_gripper_head: bool = True
+    # The gripper-type classification head on the image features (GVLA's L_gripper). None: on for
+    # gvla, off for the control tokenizers (a control trained to classify the gripper from its
+    # images is no longer a gripper-agnostic control); true / false: on / off for any tokenizer.
+    use_gripper_head: bool | None = None
     # Which prefix states the gripper head pools at the image tokens: "last_layer_input", the states
     # entering the last VLM layer (the deepest prefix states the action expert attends to; no extra
     # backward pass), or "final_output", the VLM's final-norm output (costs the last VLM layer's
@@ -471,7 +474,8 @@ class GVLAConfig(PreTrainedConfig):
 
     @property
     def uses_gripper_head(self) -> bool:
-        return self.gripper_tokenizer != "none" and self.use_gripper_head and self.lambda_gripper > 0
+        wanted = self.gripper_tokenizer == "gvla" if self.use_gripper_head is None else self.use_gripper_head
+        return self.gripper_tokenizer != "none" and wanted and self.lambda_gripper > 0
 
     @property
     def uses_gripper_identity(self) -> bool:

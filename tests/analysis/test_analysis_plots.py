@@ -25,7 +25,8 @@ def _result(n_layers: int = 4, reason: str | None = None) -> dict:
                 "lpa": lpa,
                 "lpa_fixed": fixed,
                 "gcs": lpa - fixed,
-                "s_type": 0.2 + 0.5 * k,
+                "s_type": 1.5 + 0.1 * k,
+                "s_type_raw": 0.2 + 0.5 * k,
             }
         )
     tax = default_taxonomy()
@@ -86,3 +87,19 @@ def test_write_plots_writes_the_three_files(tmp_path):
     assert write_plots(result, out) == ["lpa_gcs.png", "s_type.png"]
     assert all("undefined" not in t for t in texts(lpa_gcs_figure(_result())))
     plt.close("all")
+
+
+def test_s_type_figure_shows_normalised_and_raw_and_survives_an_undefined_layer():
+    result = _result()
+    result["layers"][-1]["s_type"] = None  # no within-type spread: the normalised ratio is undefined
+    fig = s_type_figure(result)
+    try:
+        normalised, raw = fig.axes
+        assert "normalised" in normalised.get_ylabel() and "raw" in raw.get_ylabel()
+        heights = [p.get_height() for p in raw.patches]
+        assert heights == pytest.approx(
+            [e["s_type_raw"] for e in result["layers"] if e["stream"] == "expert"]
+        )
+        assert overlapping_texts(fig) == [] and clipped_texts(fig) == []
+    finally:
+        plt.close(fig)

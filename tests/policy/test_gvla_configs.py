@@ -32,3 +32,16 @@ def test_example_config_parses(path, tmp_path, monkeypatch):
     assert cfg.policy.type == "gvla"
     if raw["policy"].get("init_from"):
         assert cfg.policy.init_from_applied and cfg.policy.backbone_size == "tiny"
+
+
+def test_the_gripper_head_is_gvlas_and_a_flag_gives_it_to_a_control():
+    """L_gripper classifies the gripper type from the image features: a control tokenizer trained
+    with it is told to see the gripper, so it is off for the controls unless asked for."""
+    from lerobot_gvla.configuration_gvla import GVLAConfig
+
+    assert GVLAConfig(backbone_size="tiny").uses_gripper_head
+    for tokenizer in ("mlp", "vqvae", "language", "noise", "padding", "none"):
+        assert not GVLAConfig(backbone_size="tiny", gripper_tokenizer=tokenizer).uses_gripper_head, tokenizer
+        with_head = GVLAConfig(backbone_size="tiny", gripper_tokenizer=tokenizer, use_gripper_head=True)
+        assert with_head.uses_gripper_head == (tokenizer != "none"), tokenizer
+    assert not GVLAConfig(backbone_size="tiny", use_gripper_head=False).uses_gripper_head

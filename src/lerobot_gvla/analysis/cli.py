@@ -115,7 +115,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     t = result["timing"]
     print(
         f"gvla-analyze: {result['samples']} samples, {t['passes']} prediction passes, wall time {t['wall_s']:.1f} s; "
-        f"PE {_fmt(result['pe']['overall'])}, CAPD {_fmt(result['capd']['overall'])}, "
+        f"PE {_fmt(result['pe']['overall'])} (raw {_fmt(result['pe_raw']['overall'])}), "
+        f"CAPD {_fmt(result['capd']['overall'])} (raw {_fmt(result['capd_raw']['overall'])}), "
         f"GCS {_fmt(result['gcs']['mean'])}; wrote {Path(cfg.output_dir) / 'summary.md'}"
     )
     return 0

@@ -53,15 +53,28 @@ def lpa_gcs_figure(result: dict[str, Any]):
 
 
 def s_type_figure(result: dict[str, Any]):
-    """S_type of each action-expert layer (bars)."""
+    """S_type of each action-expert layer: normalised (left) and raw (right), bars.
+
+    Side by side because the raw one rises with the hidden-state scale of deeper layers whatever
+    they encode, the normalised one does not: the pair shows which rise is separation.
+    """
     plt = _pyplot()
     expert = [e for e in result["layers"] if e["stream"] == "expert"]
-    fig, ax = plt.subplots(figsize=(max(5.0, 0.6 * len(expert) + 2), 3.4), layout="constrained")
-    ax.bar([e["layer"] for e in expert], [e["s_type"] for e in expert], color="tab:orange")
-    ax.set_xlabel("action-expert layer")
-    ax.set_ylabel("S_type: L2 distance between\nper-type mean hidden states")
+    names = [e["layer"] for e in expert]
+    width = max(5.0, 0.6 * len(expert) + 2)
+    fig, (ax, ax_raw) = plt.subplots(1, 2, figsize=(2 * width, 3.4), layout="constrained")
+    for axis, key, color, ylabel in (
+        (ax, "s_type", "tab:orange", "S_type (normalised): centroid distance\nin within-type std units"),
+        (ax_raw, "s_type_raw", "tab:gray", "S_type raw: L2 distance between\nper-type mean hidden states"),
+    ):
+        # an undefined (None) normalised value draws no bar rather than a misleading 0
+        axis.bar(names, [float("nan") if e.get(key) is None else e[key] for e in expert], color=color)
+        axis.set_xlabel("action-expert layer")
+        axis.set_ylabel(ylabel)
+    ax.set_title("normalised", fontsize=9)
+    ax_raw.set_title("raw", fontsize=9)
     # two lines: one would run out of a narrow figure
-    ax.set_title(f"gripper-type sensitivity of the action expert\n{_title(result)}", fontsize=10)
+    fig.suptitle(f"gripper-type sensitivity of the action expert\n{_title(result)}", fontsize=10)
     return fig
 
 

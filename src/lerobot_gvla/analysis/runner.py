@@ -2,7 +2,11 @@
 
 The checkpoint is loaded the way ``lerobot-eval`` loads one (``make_policy(cfg, ds_meta=...)``
 and ``make_pre_post_processors(cfg, pretrained_path=...)``): actions go through the checkpoint's
-own pre- and post-processors and are compared in the dataset's units.
+own pre- and post-processors. PE and CAPD are computed twice: in the policy's normalised action
+space (the action normalisation the checkpoint's postprocessor undoes, applied with LeRobot's own
+normaliser step, see :mod:`.normalization`: ``pe`` / ``capd``, the headline figures) and in dataset
+units (``pe_raw`` / ``capd_raw``), each also per action dimension for PE. S_type is reported
+normalised by the pooled within-type standard deviation (``s_type``) and raw (``s_type_raw``).
 
 Every batch of samples is predicted several times with the same flow-matching noise and the same
 torch seed (so the ``noise`` baseline draws the same tokens too), changing only the gripper
@@ -44,6 +48,7 @@ from .data import (
 )
 from .encodings import gripper_encodings
 from .grippers import GripperSpec, parse_gripper, parse_grippers
+from .normalization import ActionNormalizer
 from .settings import AnalysisSettings
 
 logger = logging.getLogger(__name__)
@@ -213,6 +218,54 @@ def _grouped(values: np.ndarray, keys: list[str]) -> dict[str, float | None]:
     return {k: _mean(v) for k, v in sorted(groups.items())}
 
 
+def pe_summary(
+    per_dim: np.ndarray, tasks: list[str], grippers: list[str], units: str, dims: list[str] | None = None
+) -> dict[str, Any]:
+    """The ``pe`` / ``pe_raw`` block of ``analysis.json`` from ``(N, D)`` per-sample, per-dim errors.
+
+    ``per_dim`` is :func:`metrics.prediction_error_per_dim` in one space. A sample's PE is its mean
+    over dimensions; ``overall`` the mean over samples; ``per_dim[d]`` the mean over the same samples
+    of dimension ``d``, so ``mean(per_dim) == overall`` exactly, and ``per_dim_share[d] =
+    per_dim[d] / sum(per_dim)`` is dimension ``d``'s share of the error (how much the gripper
+    command outweighs the arm). Samples without a valid step are left out (``undefined_samples``).
+    """
+    per_dim = np.asarray(per_dim, dtype=np.float64)
+    pe = per_dim.mean(axis=1)
+    ok = ~np.isnan(pe)
+    dim_means = per_dim[ok].mean(axis=0) if ok.any() else np.full(per_dim.shape[1], np.nan)
+    total = float(np.sum(dim_means)) if ok.any() else 0.0
+    return {
+        "overall": _mean(pe),
+        "per_task": _grouped(pe, tasks),
+        "per_gripper": _grouped(pe, grippers),
+        "per_dim": [None if np.isnan(v) else float(v) for v in dim_means],
+        "per_dim_share": [float(v / total) for v in dim_means] if total > 0 else None,
+        "dims": dims,
+        "undefined_samples": int((~ok).sum()),
+        "units": units,
+    }
+
+
+def capd_summary(values: np.ndarray, tasks: list[str], grippers: list[str]) -> dict[str, Any]:
+    """Overall / per-task / per-gripper means of per-sample CAPD values (NaN samples left out)."""
+    return {
+        "overall": _mean(values),
+        "per_task": _grouped(values, tasks),
+        "per_gripper": _grouped(values, grippers),
+        "undefined_samples": int(np.isnan(values).sum()),
+    }
+
+
+def _action_dim_names(meta, dim: int) -> list[str] | None:
+    """The dataset's names of the action dimensions, when it has one per dimension."""
+    names = (meta.features.get("action") or {}).get("names")
+    if isinstance(names, dict):  # some datasets nest them, e.g. {"motors": [...]}
+        names = next(iter(names.values()), None)
+    if isinstance(names, list | tuple) and len(names) == dim and all(isinstance(n, str) for n in names):
+        return list(names)
+    return None
+
+
 def run_analysis(opts: AnalysisOptions) -> dict[str, Any]:
     """Everything ``analysis.json`` holds (plus ``_arrays`` for the plots), timed."""
     from lerobot.datasets import LeRobotDataset, LeRobotDatasetMetadata
@@ -293,11 +346,13 @@ def run_analysis(opts: AnalysisOptions) -> dict[str, Any]:
 
     policy, pre, post = load_checkpoint(cfg, ckpt, meta)
     cfg = policy.config
+    normalize = ActionNormalizer.from_pipelines(pre, post)
 
     # --- predictions and hidden states ---------------------------------------------------------------------
     capture = HiddenStateCapture(policy, pool=opts.probe_pool)
     predictor = _Predictor(policy, pre, post, capture, opts.seed)
-    pe_all, pe_dims, capd_all = [], [], []
+    # per-sample, per-dimension PE in both spaces; per-sample CAPD in both spaces
+    pe_norm_dims, pe_raw_dims, capd_norm, capd_raw = [], [], [], []
     states_true: dict[str, list] = defaultdict(list)
     states_fixed: dict[str, list] = defaultdict(list)
     chunk, max_dim = cfg.chunk_size, cfg.max_action_dim
@@ -313,10 +368,8 @@ def run_analysis(opts: AnalysisOptions) -> dict[str, Any]:
             noise = torch.stack([torch.randn(chunk, max_dim, generator=g) for g in gens])
             pred, st = predictor(raw, group, None, noise, step)
             bar.update()
-            err = np.abs(pred.numpy() - gt.numpy())
-            pe_all.append(metrics.prediction_error(pred, gt, pad))
-            valid = np.ones(err.shape[:2], bool) if pad is None else ~pad.numpy().astype(bool)
-            pe_dims.append(((err * valid[..., None]).sum(axis=(0, 1)), valid.sum()))
+            pe_raw_dims.append(metrics.prediction_error_per_dim(pred, gt, pad))
+            pe_norm_dims.append(metrics.prediction_error_per_dim(normalize(pred), normalize(gt), pad))
             for stream, arr in st.items():
                 states_true[stream].append(arr.numpy())
             if run_capd:
@@ -325,7 +378,9 @@ def run_analysis(opts: AnalysisOptions) -> dict[str, Any]:
                     out, _ = predictor(raw, group, spec, noise, step)
                     chunks.append(out.numpy())
                     bar.update()
-                capd_all.append(metrics.capd(np.stack(chunks, axis=1)))
+                stacked = np.stack(chunks, axis=1)  # (B, K, H, D) in dataset units
+                capd_raw.append(metrics.capd(stacked))
+                capd_norm.append(metrics.capd(normalize(stacked)))
             if run_fixed:
                 _, st_fixed = predictor(raw, group, fixed, noise, step)
                 bar.update()
@@ -335,7 +390,6 @@ def run_analysis(opts: AnalysisOptions) -> dict[str, Any]:
     predict_s = time.perf_counter() - t_pred
 
     # --- metrics -------------------------------------------------------------------------------------------------
-    pe = np.concatenate(pe_all)
     tasks = [s.task for s in samples]
     instances = [s.instance for s in samples]
     types = [s.type for s in samples]
@@ -355,40 +409,54 @@ def run_analysis(opts: AnalysisOptions) -> dict[str, Any]:
             for inst in dict.fromkeys(instances)
         },
     }
-    steps = sum(n for _, n in pe_dims)
-    per_dim = (np.sum([d for d, _ in pe_dims], axis=0) / max(steps, 1)).tolist()
-    result["pe"] = {
-        "overall": _mean(pe),
-        "per_task": _grouped(pe, tasks),
-        "per_gripper": _grouped(pe, instances),
-        "per_dim": per_dim,
-        "units": "dataset units (after the checkpoint's postprocessor), mean |error| over valid chunk steps and dims",
-    }
+    action_dim = pe_raw_dims[0].shape[1]
+    dims = _action_dim_names(meta, action_dim)
+    relative = bool(getattr(cfg, "use_relative_actions", False))
+    norm_info = normalize.describe()
+    norm_info["relative_actions"] = relative
+    norm_info["note"] = (
+        "PE / CAPD (normalised): the checkpoint's action normaliser applied to the dataset-unit actions "
+        "(prediction after the postprocessor, ground truth as recorded)"
+        + (
+            "; use_relative_actions=true: the normaliser is applied to absolute actions, which leaves PE "
+            "equal to the model's relative space (a per-dimension affine map; the offsets cancel) but not "
+            "CAPD's denominator"
+            if relative
+            else ""
+        )
+        + ("; the checkpoint normalises no action, normalised == raw" if normalize.is_identity else "")
+    )
+    result["action_normalization"] = norm_info
+    space = f"normalised ({normalize.mode.value}, {normalize.source}), mean |error| over valid chunk steps and dims"
+    result["pe"] = pe_summary(np.concatenate(pe_norm_dims), tasks, instances, space, dims)
+    result["pe_raw"] = pe_summary(
+        np.concatenate(pe_raw_dims),
+        tasks,
+        instances,
+        "dataset units (after the checkpoint's postprocessor), mean |error| over valid chunk steps and dims",
+        dims,
+    )
+    capd_meta = {"grippers": [s.label() for s in capd_specs], "source": capd_source}
     if run_capd:
-        c = np.concatenate(capd_all)
-        result["capd"] = {
-            "overall": _mean(c),
-            "per_task": _grouped(c, tasks),
-            "per_gripper": _grouped(c, instances),
-            "grippers": [s.label() for s in capd_specs],
-            "source": capd_source,
-            "undefined_samples": int(np.isnan(c).sum()),
-            "reason": None,
-        }
+        result["capd"] = {**capd_summary(np.concatenate(capd_norm), tasks, instances), **capd_meta}
+        result["capd"].update(units=f"normalised ({normalize.mode.value})", reason=None)
+        result["capd_raw"] = {**capd_summary(np.concatenate(capd_raw), tasks, instances), **capd_meta}
+        result["capd_raw"].update(units="dataset units", reason=None)
     else:
         reason = (
             "gripper_tokenizer=none reads no gripper identity: the chunk cannot change, CAPD is 0 by construction"
             if not reads_gripper
             else f"CAPD needs at least 2 gripper identities, the set has {[s.label() for s in capd_specs]} ({capd_source})"
         )
-        result["capd"] = {
-            "overall": 0.0 if not reads_gripper else None,
-            "per_task": {t: 0.0 for t in sorted(set(tasks))} if not reads_gripper else {},
-            "per_gripper": {},
-            "grippers": [s.label() for s in capd_specs],
-            "source": capd_source,
-            "reason": reason,
-        }
+        for key, units in (("capd", f"normalised ({normalize.mode.value})"), ("capd_raw", "dataset units")):
+            result[key] = {
+                "overall": 0.0 if not reads_gripper else None,
+                "per_task": {t: 0.0 for t in sorted(set(tasks))} if not reads_gripper else {},
+                "per_gripper": {},
+                **capd_meta,
+                "units": units,
+                "reason": reason,
+            }
 
     true_states = {k: np.concatenate(v, axis=1) for k, v in states_true.items()}
     fixed_states = (
@@ -420,7 +488,10 @@ def run_analysis(opts: AnalysisOptions) -> dict[str, Any]:
             entry["lpa"] = lpa.get(name)
             entry["lpa_fixed"] = lpa_fixed.get(name)
             entry["gcs"] = metrics.gripper_contribution_score(entry["lpa"], entry["lpa_fixed"])
-            entry["s_type"] = metrics.type_sensitivity(arr[layer], types, instances)
+            # normalised by the pooled within-type std (scale-free across layers); raw kept beside it
+            entry["s_type"] = metrics.type_sensitivity_normalized(arr[layer], types, instances)
+            entry["s_type_raw"] = metrics.type_sensitivity(arr[layer], types, instances)
+            entry["s_type_within_std"] = metrics.within_type_std(arr[layer], types, instances)
             layers.append(entry)
     result["layers"] = layers
     result["gcs"] = {
@@ -429,8 +500,12 @@ def run_analysis(opts: AnalysisOptions) -> dict[str, Any]:
         "mean_expert": _mean(e["gcs"] for e in layers if e["stream"] == "expert"),
     }
     result["s_type"] = {e["layer"]: e["s_type"] for e in layers if e["stream"] == "expert"}
+    result["s_type_raw"] = {e["layer"]: e["s_type_raw"] for e in layers if e["stream"] == "expert"}
     if len(set(types)) < 2:
         notes.append(f"S_type is 0: the analysed samples have one gripper type ({types[0]})")
+    elif any(e["s_type"] is None for e in layers):
+        undefined = [e["layer"] for e in layers if e["s_type"] is None]
+        notes.append(f"S_type (normalised) is undefined at {', '.join(undefined)}: no within-type spread")
 
     # --- embeddings ------------------------------------------------------------------------------------------------
     emb_grippers = [(p, i) for p, i in pairs_seen]
