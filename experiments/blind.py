@@ -26,11 +26,13 @@ import json
 import re
 import sys
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from experiments import common
 from experiments.table2 import merge_cells
+from miga_cli import Names
 
 NAME = "blind"
 BLIND_DATA = ("--hide_gripper=true",)
@@ -81,11 +83,21 @@ def check_manipulation(
     return out
 
 
+@dataclass
+class BlindConfig(common.DriverConfig):
+    """The flags of the blind-gripper driver."""
+
+    # arms to run, e.g. gvla,none (a pilot); None: the scale's (configs/blind.json: all four at mini)
+    arms: Names | None = None
+
+
 def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
-    args = common.parse_args(NAME, __doc__, argv)
+    args = common.parse_args(NAME, __doc__, argv, BlindConfig)
     cfg, runner, seeds = common.setup(NAME, args)
     own = json.loads((common.CONFIG_DIR / f"{NAME}.json").read_text())
-    arms = list(cfg.get("arms") or own["arms"])
+    arms = list(args.arms or cfg.get("arms") or own["arms"])
+    if unknown := sorted(set(arms) - set(own["arms"])):
+        raise common.ExperimentError(f"--arms {unknown}: valid: {', '.join(own['arms'])}")
     baseline = own["baseline"]
     if baseline not in arms:
         raise common.ExperimentError(f"configs/{NAME}.json: the baseline {baseline!r} is not an arm ({arms})")
