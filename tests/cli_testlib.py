@@ -39,3 +39,15 @@ def run_console_script(name: str, *args: str, timeout: int = 600) -> str:
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0, f"{name} {' '.join(args)} failed:\n{out[-4000:]}"
     return out
+
+
+def refused_line(name: str, *args: str, timeout: int = 300) -> str:
+    """Run console script ``name`` offline; assert it is refused in one line (exit status 1, no
+    traceback) and return that last line of its stderr."""
+    env = dict(os.environ, HF_HUB_OFFLINE="1", WANDB_MODE="disabled")
+    env.pop("GVLA_TRACEBACK", None)
+    exe = shutil.which(name, path=str(BIN)) or name
+    proc = subprocess.run([exe, *args], capture_output=True, text=True, env=env, timeout=timeout)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr[-3000:]
+    assert "Making environment" not in proc.stderr + proc.stdout  # refused before any env starts
+    return proc.stderr.strip().splitlines()[-1]

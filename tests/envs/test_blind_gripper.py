@@ -41,20 +41,20 @@ def _pair(hide: bool) -> tuple[MigaEnv, MigaEnv]:
     return envs
 
 
-@pytest.fixture(scope="module")
-def blind():
-    envs = _pair(True)
+def _opened(envs: tuple[MigaEnv, MigaEnv]):
     yield envs
     for env in envs:
         env.close()
+
+
+@pytest.fixture(scope="module")
+def blind():
+    yield from _opened(_pair(True))
 
 
 @pytest.fixture(scope="module")
 def sighted():
-    envs = _pair(False)
-    yield envs
-    for env in envs:
-        env.close()
+    yield from _opened(_pair(False))
 
 
 def _frames(env: MigaEnv) -> dict[str, np.ndarray]:

@@ -10,20 +10,17 @@ adopted from the checkpoint when not.
 from __future__ import annotations
 
 import logging
-import os
-import shutil
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 from lerobot.configs import FeatureType, PolicyFeature
 
+from cli_testlib import refused_line
 from lerobot_gvla import register  # noqa: F401  (the miga env type and the CLI hooks)
 from lerobot_gvla.configuration_gvla import GVLAConfig
 from lerobot_gvla.env_config import MigaEnvConfig, MigaEnvConfigError, fit_env_to_policy
 
-BIN = Path(sys.executable).parent
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "policy"))
 
 
@@ -88,24 +85,9 @@ def test_lerobot_eval_refuses_a_state_env_before_any_env_starts(tmp_path):
     ckpt = tmp_path / "ckpt"
     for part in (policy, pre, post):
         part.save_pretrained(ckpt)
-    env = dict(os.environ, HF_HUB_OFFLINE="1", WANDB_MODE="disabled")
-    env.pop("GVLA_TRACEBACK", None)
-    exe = shutil.which("lerobot-eval", path=str(BIN)) or "lerobot-eval"
     common = [f"--policy.path={ckpt}", "--env.type=miga", "--env.task=Minimal", "--policy.device=cpu"]
-    proc = subprocess.run(
-        [exe, *common, "--env.obs_type=state", f"--output_dir={tmp_path / 'eval'}"],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr[-3000:]
-    assert (
-        proc.stderr.strip()
-        .splitlines()[-1]
-        .startswith("error: --env.obs_type=state: the env gives no camera")
-    )
-    assert "Making environment" not in proc.stderr + proc.stdout  # refused at config time
+    line = refused_line("lerobot-eval", *common, "--env.obs_type=state", f"--output_dir={tmp_path / 'eval'}")
+    assert line.startswith("error: --env.obs_type=state: the env gives no camera")  # at config time
 
 
 @pytest.mark.parametrize("trained_blind", [True, False])

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from cli_testlib import TINY_GVLA_ARGS
+from cli_testlib import TINY_GVLA_ARGS, refused_line
 from lerobot_gvla import register  # noqa: F401  (installs the hooks, as LeRobot's plugin import does)
 from lerobot_gvla.checkpoints import (
     CheckpointError,
@@ -333,20 +333,14 @@ def test_lerobot_eval_on_a_truncated_checkpoint_is_one_line(runs, tmp_path):
     run = _copy(runs["killed"], tmp_path)
     folder = run / "checkpoints" / "000002" / "pretrained_model"
     os.truncate(folder / "model.safetensors", 5000)
-    exe = shutil.which("lerobot-eval", path=str(BIN)) or "lerobot-eval"
-    proc = subprocess.run(
-        [exe, f"--policy.path={folder}", "--env.type=miga", "--env.task=Minimal", "--policy.device=cpu"],
-        env=_env(),
-        capture_output=True,
-        text=True,
-        timeout=300,
+    line = refused_line(
+        "lerobot-eval",
+        f"--policy.path={folder}",
+        "--env.type=miga",
+        "--env.task=Minimal",
+        "--policy.device=cpu",
     )
-    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr[-3000:]
-    assert (
-        proc.stderr.strip()
-        .splitlines()[-1]
-        .startswith(f"error: --policy.path={folder}: model.safetensors is cut short")
-    )
+    assert line.startswith(f"error: --policy.path={folder}: model.safetensors is cut short")
 
 
 # --- the vocabulary's third copy -------------------------------------------------------------------
