@@ -298,18 +298,6 @@ def _wrap_eval_post_init() -> None:
     EvalPipelineConfig.__post_init__ = post_init
 
 
-#: how an error from safetensors' writer says the disk is full
-_NO_SPACE = ("os error 28", "No space left", "StorageFull", "code: 28")
-
-
-def _is_no_space(err: BaseException) -> bool:
-    import errno
-
-    if isinstance(err, OSError):
-        return err.errno in (errno.ENOSPC, errno.EDQUOT)
-    return type(err).__name__ == "SafetensorError" and any(m in str(err) for m in _NO_SPACE)
-
-
 def saving_checkpoint(original):
     """Wrap LeRobot's ``save_checkpoint``: a failed save leaves no partial folder and says so in one line.
 
@@ -327,6 +315,7 @@ def saving_checkpoint(original):
         import shutil
 
         from lerobot_gvla.checkpoints import CheckpointError, resume_hint, run_folder_of
+        from lerobot_gvla.miga.aggregate import is_out_of_space  # OSError or safetensors' text
         from lerobot_gvla.miga.atomic import follow_umask_tree
 
         existed = Path(checkpoint_dir).exists()
@@ -337,7 +326,7 @@ def saving_checkpoint(original):
                 raise
             if not existed:
                 shutil.rmtree(checkpoint_dir, ignore_errors=True)
-            what = "no space left on the device" if _is_no_space(err) else root_reason(err)
+            what = "no space left on the device" if is_out_of_space(err) else root_reason(err)
             removed = "the partial folder was removed" if not existed else "the folder is incomplete"
             raise CheckpointError(
                 f"saving the checkpoint of step {step} to {checkpoint_dir} failed ({what}); {removed}"
