@@ -126,6 +126,9 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         failure_rate=0.0,
         extra=BLIND_DATA,
     )
+    # the probe is tested on an instance no arm was trained on (the paper's LPA), so an arm that
+    # learned "which instance" rather than "which type" gains nothing
+    probe = [f"--probe_holdout={zero_shot[0]}"] if zero_shot else []
     results: dict[str, dict[str, list]] = {"trained": {}, "zero_shot": {}}
     episodes: dict[str, dict[str, list]] = {"trained": {}, "zero_shot": {}}
     train_acc: dict[str, list[float | None]] = {}
@@ -159,7 +162,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                 )
                 results[split][arm].append(cells)
                 episodes[split][arm].append(got if cells is not None else None)
-            analyses[arm].append(common.analyze(runner, cfg, f"{arm} seed {seed}", ckpt, heldout))
+            analyses[arm].append(common.analyze(runner, cfg, f"{arm} seed {seed}", ckpt, heldout, probe))
         strategies[arm] = common.strategy_summary(traces)
     columns, rows = (
         ([], [])

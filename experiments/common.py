@@ -664,9 +664,15 @@ def strategy_notes(strategies: Mapping[str, Mapping[str, Mapping[str, int]]]) ->
 
 
 def analyze(
-    runner: Runner, cfg: Mapping[str, Any], label: str, checkpoint: Path, data: tuple[str, Path]
+    runner: Runner,
+    cfg: Mapping[str, Any],
+    label: str,
+    checkpoint: Path,
+    data: tuple[str, Path],
+    extra: Sequence[str] = (),
 ) -> dict[str, Any] | None:
-    """``gvla-analyze`` of ``checkpoint`` on ``data``; returns its ``analysis.json`` (None in a dry run)."""
+    """``gvla-analyze`` of ``checkpoint`` on ``data`` (``extra``: more of its flags); returns its
+    ``analysis.json`` (None in a dry run)."""
     an = cfg["analysis"]
     repo_id, root = data
     args = [
@@ -678,6 +684,7 @@ def analyze(
         f"--max_samples={an['max_samples']}",
         f"--batch_size={an['batch_size']}",
         "--seed=0",
+        *extra,
     ]
     folder = runner.step("analyze", label, "gvla-analyze", args, "--output_dir")
     result = read_json(folder / "analysis.json") if runner.ready(folder) else None
