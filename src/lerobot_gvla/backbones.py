@@ -47,6 +47,10 @@ logger = logging.getLogger(__name__)
 # LeRobot's PaliGemma: vocabulary 257152 (+ image token), SigLIP so400m/14, projection to 2048.
 FULL_VOCAB_SIZE = 257152
 
+# GVLA's own modules beside the backbone (``GVLAPolicy`` attributes, state-dict prefixes; see
+# modeling_gvla): never in a pi0 / pi0.5 checkpoint, the parameters ``train_mode="gripper"`` trains.
+GRIPPER_MODULES = ("gripper_conditioner", "moa", "gripper_head")
+
 
 @dataclass
 class TinySpec:
@@ -482,8 +486,5 @@ def load_backbone_weights(policy, name_or_path: str, backbone: str, backbone_pre
     return {"missing": missing, "unexpected": unexpected}
 
 
-_GVLA_MODULES = ("gripper_conditioner", "moa", "gripper_head")
-
-
 def _is_gvla_key(key: str) -> bool:
-    return any(re.match(rf"^{m}\.", key) for m in _GVLA_MODULES)
+    return any(re.match(rf"^{m}\.", key) for m in GRIPPER_MODULES)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 import logging
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -56,57 +56,14 @@ ABLATIONS = {
     "no_moa_platform": {"use_moa_platform": False},
 }
 
-# Fields that define the network's shape: `init_from` copies them from the source checkpoint.
-ARCHITECTURE_FIELDS = (
-    "backbone",
-    "backbone_size",
-    "paligemma_variant",
-    "action_expert_variant",
-    "tiny_width",
-    "tiny_depth",
-    "tiny_mlp_dim",
-    "tiny_expert_width",
-    "tiny_expert_mlp_dim",
-    "tiny_vision_width",
-    "tiny_vision_depth",
-    "tiny_vision_heads",
-    "tiny_vision_mlp_dim",
-    "tiny_patch_size",
-    "tiny_vocab_size",
-    "tokenizer_name",
-    "tokenizer_max_length",
-    "chunk_size",
-    "max_state_dim",
-    "max_action_dim",
-    "image_resolution",
-    "empty_cameras",
-    "gripper_tokenizer",
-    "platform_prompt_len",
-    "type_prompt_len",
-    "instance_prompt_len",
-    "use_platform_prompt",
-    "use_type_prompt",
-    "use_instance_prompt",
-    "use_moa_platform",
-    "use_moa_gripper",
-    "moa_layers",
-    "moa_bottleneck",
-    "platform_pool_size",
-    "gripper_pool_size",
-    "moa_top_k",
-    "router_hidden_dim",
-    "baseline_num_tokens",
-    "baseline_hidden_dim",
-    "baseline_moa",
-    "vq_codebook_size",
-    "vq_code_dim",
-    "use_gripper_head",
-    "gripper_head_input",
-    "gripper_vocabulary",
-    "gripper_instance_types",
-    "gripper_descriptors",
-    "gripper_descriptions",
-)
+# Field metadata key of the fields that define the network's shape (see `architecture`).
+ARCHITECTURE = "architecture"
+
+
+def architecture(default: Any = MISSING, *, default_factory: Any = MISSING) -> Any:
+    """A ``GVLAConfig`` field that defines the network's shape: ``init_from`` copies it from the
+    source checkpoint (``ARCHITECTURE_FIELDS``, derived from this mark)."""
+    return field(default=default, default_factory=default_factory, metadata={ARCHITECTURE: True})
 
 
 def read_checkpoint_config(source: str) -> dict[str, Any]:
@@ -142,8 +99,8 @@ class GVLAAdamWConfig(AdamWConfig):
 @dataclass
 class GVLAConfig(PreTrainedConfig):
     # --- backbone --------------------------------------------------------------------------------
-    backbone: str = "pi05"  # "pi05" (paper) or "pi0"
-    backbone_size: str = "full"  # "full": LeRobot's published architecture; "tiny": CPU-sized
+    backbone: str = architecture("pi05")  # "pi05" (paper) or "pi0"
+    backbone_size: str = architecture("full")  # "full": LeRobot's published architecture; "tiny": CPU-sized
     # Hub id or local folder of a LeRobot pi0 / pi0.5 checkpoint (e.g. lerobot/pi05_base), loaded
     # into the backbone of a fresh GVLA.
     pretrained_backbone: str | None = None
@@ -159,36 +116,36 @@ class GVLAConfig(PreTrainedConfig):
     # recomputes them all from this run's dataset, as a fresh run does. No effect without
     # `init_from`.
     renormalize: bool = False
-    paligemma_variant: str = "gemma_2b"
-    action_expert_variant: str = "gemma_300m"
+    paligemma_variant: str = architecture("gemma_2b")
+    action_expert_variant: str = architecture("gemma_300m")
     dtype: str = "float32"  # "bfloat16" or "float32"
 
     # Tiny backbone (backbone_size="tiny"): 8 query heads everywhere (LeRobot's joint attention
     # assumes 8), head_dim = tiny_width / 8.
-    tiny_width: int = 128
-    tiny_depth: int = 4
-    tiny_mlp_dim: int = 512
-    tiny_expert_width: int = 64
-    tiny_expert_mlp_dim: int = 256
-    tiny_vision_width: int = 64
-    tiny_vision_depth: int = 2
-    tiny_vision_heads: int = 4
-    tiny_vision_mlp_dim: int = 256
-    tiny_patch_size: int = 8
-    tiny_vocab_size: int = 1024
+    tiny_width: int = architecture(128)
+    tiny_depth: int = architecture(4)
+    tiny_mlp_dim: int = architecture(512)
+    tiny_expert_width: int = architecture(64)
+    tiny_expert_mlp_dim: int = architecture(256)
+    tiny_vision_width: int = architecture(64)
+    tiny_vision_depth: int = architecture(2)
+    tiny_vision_heads: int = architecture(4)
+    tiny_vision_mlp_dim: int = architecture(256)
+    tiny_patch_size: int = architecture(8)
+    tiny_vocab_size: int = architecture(1024)
 
     # Text tokenizer: None picks the size's default ("gvla-tiny", shipped with the package, for
     # tiny; PaliGemma's for full). Any hub id or local tokenizer folder works too.
-    tokenizer_name: str | None = None
+    tokenizer_name: str | None = architecture(None)
     # None: pi0.5 200, pi0 48 (tiny: 64 / 32), +48 for the language baseline (but pi0.5 full)
-    tokenizer_max_length: int | None = None
+    tokenizer_max_length: int | None = architecture(None)
 
     # --- pi0 / pi0.5 settings (same meaning as LeRobot's PI05Config / PI0Config) -----------------
     n_obs_steps: int = 1
-    chunk_size: int = 50
+    chunk_size: int = architecture(50)
     n_action_steps: int = 50
-    max_state_dim: int = 32
-    max_action_dim: int = 32
+    max_state_dim: int = architecture(32)
+    max_action_dim: int = architecture(32)
     num_inference_steps: int = 10
     time_sampling_beta_alpha: float = 1.5
     time_sampling_beta_beta: float = 1.0
@@ -200,8 +157,8 @@ class GVLAConfig(PreTrainedConfig):
     relative_exclude_joints: list[str] = field(default_factory=lambda: ["gripper"])
     action_feature_names: list[str] | None = None
     rtc_config: RTCConfig | None = None
-    image_resolution: tuple[int, int] | None = None  # None: 224x224 (full) / 64x64 (tiny)
-    empty_cameras: int = 0
+    image_resolution: tuple[int, int] | None = architecture(None)  # None: 224x224 (full) / 64x64 (tiny)
+    empty_cameras: int = architecture(0)
     # None: the backbone's (pi0.5: quantiles; pi0: mean/std). Gripper ids are never normalized.
     normalization_mapping: dict[str, NormalizationMode] | None = None
     gradient_checkpointing: bool = False
@@ -237,38 +194,38 @@ class GVLAConfig(PreTrainedConfig):
     scheduler_decay_lr: float = 2.5e-6
 
     # --- multi-gripper tokenizer (paper eq. 1-2) --------------------------------------------------
-    gripper_tokenizer: str = "gvla"  # gvla | none | mlp | vqvae | language | noise | padding
+    gripper_tokenizer: str = architecture("gvla")  # gvla | none | mlp | vqvae | language | noise | padding
     # Prompt lengths p_r, p_g, p_u; None: 4 each at full size, 1 each at tiny size (where every
     # prefix token costs about half a percent of a training step).
-    platform_prompt_len: int | None = None
-    type_prompt_len: int | None = None
-    instance_prompt_len: int | None = None
+    platform_prompt_len: int | None = architecture(None)
+    type_prompt_len: int | None = architecture(None)
+    instance_prompt_len: int | None = architecture(None)
     prompt_init_std: float = 0.02
-    use_platform_prompt: bool = True  # ablation "without P(r)": tokens not prepended
-    use_type_prompt: bool = True
-    use_instance_prompt: bool = True
+    use_platform_prompt: bool = architecture(True)  # ablation "without P(r)": tokens not prepended
+    use_type_prompt: bool = architecture(True)
+    use_instance_prompt: bool = architecture(True)
     ablation: str | None = None  # one of ABLATIONS, sets the switches above / below
 
     # --- dual mixture of adapters ------------------------------------------------------------------
-    use_moa_platform: bool = True
-    use_moa_gripper: bool = True
-    moa_layers: list[int] = field(default_factory=lambda: [-1])  # action-expert layers (-1: last)
-    moa_bottleneck: int | None = None  # d_b; None: 64 (full) / 16 (tiny)
-    platform_pool_size: int = 4  # adapters per platform pool
-    gripper_pool_size: int = 4  # adapters per gripper-type pool
-    moa_top_k: int = 2
-    router_hidden_dim: int | None = None  # None: 256 (full) / 64 (tiny)
+    use_moa_platform: bool = architecture(True)
+    use_moa_gripper: bool = architecture(True)
+    moa_layers: list[int] = architecture(default_factory=lambda: [-1])  # action-expert layers (-1: last)
+    moa_bottleneck: int | None = architecture(None)  # d_b; None: 64 (full) / 16 (tiny)
+    platform_pool_size: int = architecture(4)  # adapters per platform pool
+    gripper_pool_size: int = architecture(4)  # adapters per gripper-type pool
+    moa_top_k: int = architecture(2)
+    router_hidden_dim: int | None = architecture(None)  # None: 256 (full) / 64 (tiny)
 
     # --- baselines ----------------------------------------------------------------------------------
-    baseline_num_tokens: int | None = None  # None: p_r + p_g + p_u
-    baseline_hidden_dim: int = 256
+    baseline_num_tokens: int | None = architecture(None)  # None: p_r + p_g + p_u
+    baseline_hidden_dim: int = architecture(256)
     # Give a baseline tokenizer (mlp / vqvae / language / noise / padding) GVLA's dual MoA too, so
     # that a tokenizer comparison can hold the adapters fixed. Its routers read the mean of the
     # baseline's gripper tokens (zeros for `language`, which has none: the pool is still chosen by
     # the sample's platform / type id, the choice inside it is then a learned constant per pool).
-    baseline_moa: bool = False
-    vq_codebook_size: int = 32
-    vq_code_dim: int = 32
+    baseline_moa: bool = architecture(False)
+    vq_codebook_size: int = architecture(32)
+    vq_code_dim: int = architecture(32)
     vq_commitment: float = 0.25
     lambda_vq: float = 1.0
     noise_token_std: float = 1.0
@@ -279,18 +236,18 @@ class GVLAConfig(PreTrainedConfig):
     # The gripper-type classification head on the image features (GVLA's L_gripper). None: on for
     # gvla, off for the control tokenizers (a control trained to classify the gripper from its
     # images is no longer a gripper-agnostic control); true / false: on / off for any tokenizer.
-    use_gripper_head: bool | None = None
+    use_gripper_head: bool | None = architecture(None)
     # Which prefix states the gripper head pools at the image tokens: "last_layer_input", the states
     # entering the last VLM layer (the deepest prefix states the action expert attends to; no extra
     # backward pass), or "final_output", the VLM's final-norm output (costs the last VLM layer's
     # prefix backward, which the action loss alone never needs).
-    gripper_head_input: str = "last_layer_input"
+    gripper_head_input: str = architecture("last_layer_input")
 
     # --- gripper vocabulary (by name; filled from the taxonomy and the dataset when None) ------------
-    gripper_vocabulary: dict[str, list[str]] | None = None
-    gripper_instance_types: dict[str, str] | None = None
-    gripper_descriptors: dict[str, list[float]] | None = None
-    gripper_descriptions: dict[str, str] | None = None
+    gripper_vocabulary: dict[str, list[str]] | None = architecture(None)
+    gripper_instance_types: dict[str, str] | None = architecture(None)
+    gripper_descriptors: dict[str, list[float]] | None = architecture(None)
+    gripper_descriptions: dict[str, str] | None = architecture(None)
     # Vocabulary of the training dataset's frame ids (read from its features' names); None: the
     # dataset has no gripper ids. Never assumed: batches without a declared vocabulary are refused.
     dataset_gripper_vocabulary: dict[str, list[str]] | None = None
@@ -567,3 +524,10 @@ class GVLAConfig(PreTrainedConfig):
         kwargs["tokenizer_max_length"] = self.resolved_tokenizer_max_length
         kwargs["compile_model"] = False  # GVLA compiles (if asked) around its own forward
         return BackboneConfig(**kwargs)
+
+
+# The fields marked `architecture(...)`, in declaration order: `init_from` copies them from the
+# source checkpoint.
+ARCHITECTURE_FIELDS: tuple[str, ...] = tuple(
+    f.name for f in fields(GVLAConfig) if f.metadata.get(ARCHITECTURE)
+)

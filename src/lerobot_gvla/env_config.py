@@ -26,13 +26,20 @@ from lerobot.lerobot_types import EnvTransition, TransitionKey
 from lerobot.processor import PolicyProcessorPipeline, ProcessorStep, ProcessorStepRegistry
 from lerobot.utils.constants import ACTION, OBS_IMAGES, OBS_STATE
 
-from miga_taxonomy import ENV_GRIPPER_KEY, GRIPPER_KEYS, GRIPPER_LEVELS, TaxonomyError, default_taxonomy
+from miga_taxonomy import (
+    ENV_GRIPPER_KEY,
+    GRIPPER_KEYS,
+    GRIPPER_LEVELS,
+    TASK_CATEGORIES,
+    TaxonomyError,
+    default_taxonomy,
+)
 
 from .benchmark.envs import BenchmarkSeeds, make_lazy_vector_env
 from .benchmark.protocol import cell_name
 from .vocabulary import DECLARED_VOCABULARY_KEY, GripperVocabularyError, check_vocabulary_layout
 
-CATEGORY_SELECTORS = ("flat", "stacked", "constrained", "semantic")
+CATEGORY_SELECTORS = TASK_CATEGORIES
 #: smallest --env.image_size: the envs' own (miga_envs.env.IMAGE_SIZE_RANGE; not imported here, so
 #: that parsing the flags does not import MuJoCo)
 IMAGE_SIZE_MIN = 16

@@ -29,6 +29,7 @@ from torch import Tensor, nn
 from miga_taxonomy import EPISODE_COLUMNS, GRIPPER_KEYS, GRIPPER_LEVELS, OBS_GRIPPER_PREFIX
 
 from .backbones import (
+    GRIPPER_MODULES,
     GripperContext,
     TinySpec,
     build_backbone,
@@ -60,8 +61,6 @@ from .vocabulary import (
 
 logger = logging.getLogger(__name__)
 T = TypeVar("T", bound="GVLAPolicy")
-
-GRIPPER_MODULES = ("gripper_conditioner", "moa", "gripper_head")
 
 
 def unrepaired_dataset_warning(dataset_meta: Any) -> str | None:
@@ -229,7 +228,7 @@ class GVLAPolicy(PreTrainedPolicy):
 
     def _gripper_module_names(self) -> list[str]:
         """The gripper components as PEFT ``modules_to_save`` names (MoA: one per adapted layer)."""
-        names = [m for m in ("gripper_conditioner", "gripper_head") if getattr(self, m, None) is not None]
+        names = [m for m in GRIPPER_MODULES if m != "moa" and getattr(self, m, None) is not None]
         return names + ([f"moa.{layer}" for layer in self.moa] if self.moa is not None else [])
 
     # ------------------------------------------------------------------------------------------------

@@ -42,6 +42,12 @@ VOCABULARY_NAMES_KEY = "vocabulary"
 #: the environment's observation key holding the gripper identity dict
 ENV_GRIPPER_KEY = "gripper"
 
+#: the benchmark's task categories, in the order of the paper's Table 2 columns (the simulator's
+#: tasks, ``--env.task`` selectors, the benchmark protocol and the dataset schema all read this)
+TASK_CATEGORIES: tuple[str, ...] = ("flat", "stacked", "constrained", "semantic")
+#: the category of a task from outside the benchmark (an imported or tagged recording)
+OTHER_CATEGORY = "other"
+
 #: per-dimension names of the MiGA end-effector layouts: the 8-D state and the 7-D eef-delta action
 #: (what a dataset records in its features' names and the simulator's ``state_names`` /
 #: ``action_names`` report for ``action_layout="eef_delta"``)

@@ -113,3 +113,39 @@ def test_fixed_gripper_when_the_batch_has_none(tmp_path):
     assert vocab["instance"][out["observation.gripper.instance"].item()] == "ur10_suction_cup"
     assert vocab["type"][out["observation.gripper.type"].item()] == "suction"
     assert policy.predict_action_chunk(out).shape == (1, 4, 7)
+
+
+def test_init_from_copies_exactly_the_architecture_fields(tmp_path):
+    """``init_from`` copies every field marked ``architecture(...)`` (``ARCHITECTURE_FIELDS``) from
+    the source's config.json and nothing else: a run with all the defaults (full size) builds the
+    source's network and loads its weights key for key. A shape-defining field left unmarked keeps
+    this run's default and the load refuses the mismatch."""
+    import json
+
+    from gvla_helpers import features
+
+    from lerobot_gvla.configuration_gvla import ARCHITECTURE_FIELDS, GVLAConfig
+
+    # non-default shapes for the MoA, on top of the helpers' tiny sizes
+    moa = dict(moa_layers=[0, -1], moa_bottleneck=8, router_hidden_dim=16, platform_pool_size=3)
+    source = make_policy(gripper_pool_size=2, moa_top_k=1, **moa)
+    source.save_pretrained(tmp_path / "src")
+    saved = json.loads((tmp_path / "src" / "config.json").read_text())
+    inputs, outputs = features()
+    cfg = GVLAConfig(
+        init_from=str(tmp_path / "src"),
+        input_features=inputs,
+        output_features=outputs,
+        device="cpu",
+        optimizer_lr=1e-3,
+    )
+    for name in ARCHITECTURE_FIELDS:
+        got = list(cfg.image_resolution) if name == "image_resolution" else getattr(cfg, name)
+        assert got == saved[name], name
+    # this run's own settings stay (source: 2 denoising steps, lr 2.5e-5)
+    assert (cfg.num_inference_steps, cfg.optimizer_lr) == (10, 1e-3)
+    assert cfg.n_action_steps == saved["n_action_steps"] and cfg.init_from_applied
+    adapted = GVLAPolicy(cfg)  # refuses a source whose keys or shapes differ from this network's
+    want, got = source.state_dict(), adapted.state_dict()
+    assert want.keys() == got.keys()
+    assert all(torch.equal(want[k], got[k]) for k in want)

@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from miga_taxonomy import TASK_CATEGORIES
+
 #: first evaluation seed; miga-generate's reset seeds are all below it
 EVAL_SEED_BASE = 1 << 31
 #: extra word of the seed hash (a new protocol version changes it, and every evaluation seed)
@@ -33,7 +35,7 @@ DEFAULT_EPISODES_PER_CELL = 50
 #: LeRobot's default ``--seed`` of lerobot-eval: the first episode number of every cell
 DEFAULT_START_SEED = 1000
 #: the paper's Table 2 columns, in order
-CATEGORY_COLUMNS = ("flat", "stacked", "constrained", "semantic")
+CATEGORY_COLUMNS = TASK_CATEGORIES
 CELL_SEPARATOR = "__"
 
 

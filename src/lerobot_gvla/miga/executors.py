@@ -36,9 +36,7 @@ import ctypes
 import errno
 import json
 import logging
-import math
 import os
-import re
 import shutil
 import signal
 import subprocess
@@ -46,7 +44,6 @@ import sys
 import threading
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 from typing import Any, TextIO
@@ -58,6 +55,12 @@ from datatrove.utils.logging import logger as dt_logger
 from datatrove.utils.stats import PipelineStats
 from multiprocess.managers import SyncManager
 
+from lerobot_gvla.miga.executor_options import (  # re-exported: the executors' options live there
+    EXECUTORS as EXECUTORS,
+)
+from lerobot_gvla.miga.executor_options import MANAGED_SBATCH as MANAGED_SBATCH
+from lerobot_gvla.miga.executor_options import START_METHODS as START_METHODS
+from lerobot_gvla.miga.executor_options import ExecutorOptions as ExecutorOptions
 from lerobot_gvla.miga.generate import (
     ShardJob,
     finish,
@@ -70,180 +73,6 @@ from lerobot_gvla.miga.schema import MigaFormatError
 
 logger = logging.getLogger(__name__)
 
-EXECUTORS = ("local", "slurm", "ray")
-START_METHODS = ("spawn", "forkserver", "fork")
-#: sbatch directives the executor writes itself from its own options
-MANAGED_SBATCH = {
-    "array": "--num_shards",
-    "partition": "--partition",
-    "cpus-per-task": "--cpus_per_task",
-    "time": "--time",
-    "mem": "--mem",
-    "mem-per-cpu": "--mem",
-    "job-name": "--job_name",
-    "output": "the executor's slurm_logs folder",
-    "error": "the executor's slurm_logs folder",
-    "qos": "--qos",
-}
-_SLURM_TIME = re.compile(r"^(\d+-)?\d+(:\d{1,2}){0,2}$")
-_MEM = re.compile(r"^(\d+(?:\.\d+)?)\s*([KMGT]?)B?$", re.IGNORECASE)
-_MEM_GB = {"K": 1 / 1024**2, "M": 1 / 1024, "": 1 / 1024, "G": 1.0, "T": 1024.0}
-
-
-@dataclass
-class ExecutorOptions:
-    """Where and how the shard tasks run (the ``miga-generate`` executor flags)."""
-
-    executor: str = "local"
-    #: local: worker processes (0 or 1: this process); slurm / ray: most tasks running at once
-    #: (``None`` or <= 0: no limit)
-    num_workers: int | None = 1
-    #: local: how worker processes start (spawn: a fresh interpreter, safe with MuJoCo's EGL)
-    start_method: str = "spawn"
-    #: slurm: partition to submit to (required)
-    partition: str | None = None
-    #: slurm / ray: CPUs reserved per shard task
-    cpus_per_task: int = 1
-    #: slurm: time limit of each task, sbatch syntax (``12:00:00``, ``2-00:00:00``; required)
-    time: str | None = None
-    #: slurm: memory per task, sbatch syntax (``8G``, ``16000M``; default 2G per CPU)
-    mem: str | None = None
-    #: slurm: quality of service (none by default)
-    qos: str | None = None
-    #: slurm: job name of the shard array (the merge job adds ``-merge``)
-    job_name: str = "miga-generate"
-    #: slurm: command that prepares the environment in each job (default: activate this venv)
-    env_command: str | None = None
-    #: slurm: further sbatch directives, e.g. ``{"account": "me", "constraint": "cpu"}``
-    sbatch_args: dict[str, str] = field(default_factory=dict)
-    #: ray: address of the cluster (``None``: ``RAY_ADDRESS`` or a new local instance)
-    ray_address: str | None = None
-    #: ray: memory reserved per CPU of a task, in GB
-    mem_per_cpu_gb: float = 2.0
-
-    # --- checks, before any work ------------------------------------------------------------------
-    def check(self, shard_index: int | None = None) -> None:
-        """Refuse unusable options with one clear line (:class:`MigaFormatError`)."""
-        if self.executor not in EXECUTORS:
-            raise MigaFormatError(f"unknown --executor {self.executor!r}; valid: {', '.join(EXECUTORS)}")
-        if self.num_workers is not None and self.num_workers < 0:
-            raise MigaFormatError(
-                f"--num_workers must be 0 (no limit) or positive, got {self.num_workers}"
-                if self.executor != "local"
-                else f"--num_workers must be 0 or positive (0, 1: in this process), got {self.num_workers}"
-            )
-        if self.cpus_per_task < 1:
-            raise MigaFormatError(f"--cpus_per_task must be at least 1, got {self.cpus_per_task}")
-        slurm_only = {
-            "--partition": self.partition,
-            "--time": self.time,
-            "--mem": self.mem,
-            "--qos": self.qos,
-            "--env_command": self.env_command,
-            "--sbatch_args": self.sbatch_args or None,
-        }
-        if self.executor != "slurm":
-            for flag, value in slurm_only.items():
-                if value is not None:
-                    raise MigaFormatError(
-                        f"{flag} applies to --executor=slurm only (got --executor={self.executor})"
-                    )
-        if self.executor != "ray" and self.ray_address is not None:
-            raise MigaFormatError(
-                f"--ray_address applies to --executor=ray only (got --executor={self.executor})"
-            )
-        if self.executor != "local" and shard_index is not None:
-            raise MigaFormatError(
-                f"--shard_index runs one shard by hand (--executor=local); --executor={self.executor} runs "
-                f"every shard itself: drop --shard_index"
-            )
-        if self.executor == "local":
-            if self.start_method not in START_METHODS:
-                raise MigaFormatError(
-                    f"unknown --mp_start_method {self.start_method!r}; valid: {', '.join(START_METHODS)}"
-                )
-        elif self.executor == "slurm":
-            self._check_slurm()
-        else:
-            self._check_ray()
-
-    def _check_slurm(self) -> None:
-        if not self.job_name or not self.job_name.strip():
-            raise MigaFormatError("--job_name must not be empty (the name of the Slurm job array)")
-        if not self.partition:
-            raise MigaFormatError("--executor=slurm needs --partition (the Slurm partition to submit to)")
-        if not self.time:
-            raise MigaFormatError(
-                "--executor=slurm needs --time, each task's time limit (e.g. --time=12:00:00)"
-            )
-        if not _SLURM_TIME.match(self.time):
-            raise MigaFormatError(
-                f"--time {self.time!r} is not a Slurm time limit; valid: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM:SS"
-            )
-        self.mem_per_cpu()  # parses --mem
-        for key in self.sbatch_args:
-            name = key.lstrip("-")
-            if name in MANAGED_SBATCH:
-                raise MigaFormatError(
-                    f"--sbatch_args sets {name!r}, which the executor writes itself: use {MANAGED_SBATCH[name]}"
-                )
-        if "SLURM_ARRAY_TASK_ID" in os.environ:  # datatrove would run that task here instead of submitting
-            raise MigaFormatError(
-                "--executor=slurm must submit from a login node, not from inside a Slurm array task "
-                f"(SLURM_ARRAY_TASK_ID={os.environ['SLURM_ARRAY_TASK_ID']} is set)"
-            )
-        if shutil.which("sbatch") is None:
-            raise MigaFormatError(
-                "--executor=slurm needs the sbatch command on PATH: run miga-generate on a Slurm login node"
-            )
-
-    def _check_ray(self) -> None:
-        try:
-            import ray  # noqa: F401
-        except ImportError:
-            raise MigaFormatError(
-                "--executor=ray needs Ray, which is not installed: pip install 'lerobot_policy_gvla[ray]'"
-            ) from None
-        if not (isinstance(self.mem_per_cpu_gb, int | float) and math.isfinite(self.mem_per_cpu_gb)):
-            raise MigaFormatError(
-                f"--mem_per_cpu_gb must be a positive number of GB, got {self.mem_per_cpu_gb}"
-            )
-        if self.mem_per_cpu_gb <= 0:
-            raise MigaFormatError(f"--mem_per_cpu_gb must be positive, got {self.mem_per_cpu_gb}")
-
-    def mem_per_cpu(self) -> int:
-        """``--mem`` (per task) as whole GB per CPU, as datatrove's Slurm executor writes it."""
-        if self.mem is None:
-            return 2
-        m = _MEM.match(str(self.mem).strip())
-        if not m:
-            raise MigaFormatError(f"--mem {self.mem!r} is not a memory size; valid: e.g. 8G, 16000M, 1T")
-        gb = float(m.group(1)) * _MEM_GB[m.group(2).upper()]
-        if gb <= 0:
-            raise MigaFormatError(f"--mem must be positive, got {self.mem!r}")
-        return max(1, math.ceil(gb / self.cpus_per_task))
-
-    def max_tasks(self) -> int:
-        """Concurrent tasks for slurm / ray (datatrove's ``workers``; -1: no limit)."""
-        return self.num_workers if self.num_workers and self.num_workers > 0 else -1
-
-    def prepare(self) -> None:
-        """Connect to the cluster where one is needed (ray), before any work is written."""
-        if self.executor != "ray":
-            return
-        import ray
-
-        if ray.is_initialized():
-            return
-        try:
-            ray.init(address=self.ray_address, log_to_driver=False, include_dashboard=False)
-        except (ConnectionError, RuntimeError, ValueError) as err:
-            where = self.ray_address or os.environ.get("RAY_ADDRESS") or "a new local instance"
-            raise MigaFormatError(f"--ray_address: cannot start or reach Ray at {where} ({err})") from None
-
-
-# --- pipeline steps ---------------------------------------------------------------------------------
-#: errno values of a full disk or quota: nothing more can be written, the log files included
 NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
 
 
@@ -639,7 +468,7 @@ def _generation_executor(job: ShardJob, ranks: list[int], todo: list[int], opts:
             tasks=job.num_shards,
             workers=workers,
             logging_dir=logging_dir,
-            start_method=opts.start_method,
+            start_method=opts.mp_start_method,
             local_tasks=len(ranks),
             local_rank_offset=ranks[0],
         )

@@ -653,7 +653,7 @@ def generate(
     from lerobot_gvla.miga.writer import ensure_writable_parent
 
     root = Path(root)
-    opts = executor or ExecutorOptions(num_workers=num_workers, start_method=mp_start_method)
+    opts = executor or ExecutorOptions(num_workers=num_workers, mp_start_method=mp_start_method)
     if progress:
         progress_interval()  # a bad MIGA_PROGRESS_INTERVAL_S fails here, before any work
     check_plan(plan)

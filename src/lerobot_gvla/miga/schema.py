@@ -23,7 +23,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from miga_taxonomy import EEF_DELTA_ACTION_NAMES, EEF_STATE_NAMES, default_taxonomy, vocabulary_feature
+from miga_taxonomy import (
+    EEF_DELTA_ACTION_NAMES,
+    EEF_STATE_NAMES,
+    OTHER_CATEGORY,
+    default_taxonomy,
+    vocabulary_feature,
+)
+from miga_taxonomy import TASK_CATEGORIES as BENCHMARK_CATEGORIES
 from miga_taxonomy.keys import EPISODE_COLUMNS as EPISODE_COLUMNS  # re-exported
 from miga_taxonomy.keys import GRIPPER_KEYS as GRIPPER_KEYS
 from miga_taxonomy.keys import GRIPPER_LEVELS as GRIPPER_LEVELS
@@ -77,7 +84,8 @@ EPISODE_FIELD_TYPES = {
     "gripper_description": str,
 }
 
-TASK_CATEGORIES = ("flat", "stacked", "constrained", "semantic", "other")
+#: what an episode's ``category`` may be: a benchmark category, or "other" for outside recordings
+TASK_CATEGORIES = (*BENCHMARK_CATEGORIES, OTHER_CATEGORY)
 #: ``miga.json`` ``state_layout`` / ``action_layout``: the MiGA eef layouts above; ``joint_pos``,
 #: LeRobot's joint-position layout (``<joint>.pos`` per arm joint, then ``gripper.pos``: the feature
 #: names of LeRobot's robot classes, what ``miga-generate --action_layout=joint_pos`` writes and what

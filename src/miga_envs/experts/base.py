@@ -21,7 +21,7 @@ from miga_envs.experts.geometry import (
     quat_to_mat,
     rotation_error,
 )
-from miga_taxonomy import default_taxonomy
+from miga_taxonomy import TASK_CATEGORIES, default_taxonomy
 
 #: failure modes an expert can inject (annotated failure demonstrations)
 FAILURE_MODES = ("early_release", "missed_grasp", "wrong_strategy")
@@ -573,21 +573,25 @@ def make_expert(
 _BUILTINS_LOADED = False
 #: the strategy modules that load first, in this order (the first default strategy registered
 #: for a (task, gripper type) is the one :func:`make_expert` picks)
-BUILTIN_STRATEGY_MODULES = ("flat", "stacked", "constrained", "semantic")
+BUILTIN_STRATEGY_MODULES = TASK_CATEGORIES  # one module per category, named after it
 #: modules of the package that hold machinery, not strategies
 _MACHINERY_MODULES = frozenset({"base", "geometry", "primitives"})
 
 
 def strategy_modules() -> list[str]:
-    """Every strategy module of :mod:`miga_envs.experts`: :data:`BUILTIN_STRATEGY_MODULES` in
-    order, then any other module of the package (e.g. ``semantic_household``), by name."""
+    """Every strategy module of :mod:`miga_envs.experts`, in load order: per category of
+    :data:`BUILTIN_STRATEGY_MODULES`, its module then the modules named ``<category>_*`` (e.g.
+    ``semantic_household``) by name; then any other module of the package, by name."""
     import pkgutil
 
     import miga_envs.experts as pkg
 
     found = sorted(m.name for m in pkgutil.iter_modules(pkg.__path__) if not m.ispkg)
-    rest = [m for m in found if m not in BUILTIN_STRATEGY_MODULES and m not in _MACHINERY_MODULES]
-    return [*BUILTIN_STRATEGY_MODULES, *rest]
+    order = []
+    for category in BUILTIN_STRATEGY_MODULES:
+        order += [category, *(m for m in found if m.startswith(f"{category}_"))]
+    rest = [m for m in found if m not in order and m not in _MACHINERY_MODULES]
+    return [*order, *rest]
 
 
 def load_builtin_strategies() -> None:

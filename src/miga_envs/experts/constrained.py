@@ -1,5 +1,6 @@
 """Experts of the ``constrained`` tasks (``WallSlot``, ``NarrowBin``, ``LowShelf``; the holder
-tasks' strategies are in :mod:`miga_envs.experts.constrained_holders`, imported at the end).
+tasks' strategies are in :mod:`miga_envs.experts.constrained_holders`; :func:`strategy_modules`
+loads both).
 
 One strategy per (task, gripper type family), registered with
 :func:`~miga_envs.experts.base.register_strategy`:
@@ -428,7 +429,3 @@ def narrowbin_naive(ex: Expert):
 )
 def lowshelf_naive(ex: Expert):
     return _pick_box_in_open(ex, "object", lift=0.15)
-
-
-# --- strategies of the further constrained tasks (imported here so they register) ---------------
-from miga_envs.experts import constrained_holders as _holders  # noqa: E402,F401

@@ -39,6 +39,7 @@ from miga_envs.experts.primitives import (
     top_pick_phases,
     yaw_of_mat,
 )
+from miga_envs.gripper_types import FINGERED_TYPES
 
 FINGERS = ("parallel_jaw", "three_finger", "soft")
 #: suction cup pressed this far past a vertical face it seals on (m)
@@ -314,7 +315,7 @@ def eggcup_hand(ex: Expert):
 @register_strategy(
     "EggCup",
     "pinch_high",
-    ("parallel_jaw", "three_finger", "soft", "dexterous"),
+    FINGERED_TYPES,
     "baseline: close on the ball's upper half, well above the equator (clear of the stand)",
     default=False,
 )

@@ -1,7 +1,7 @@
 """Experts of the ``flat`` (singulated) tasks, and of the development scene ``Minimal``.
 
-The household flat tasks' strategies are in :mod:`miga_envs.experts.flat_household` (imported at
-the end of this module). :func:`push_to_edge_hook_phases` is the Shadow hand's way with a thin
+The household flat tasks' strategies are in :mod:`miga_envs.experts.flat_household`
+(:func:`~miga_envs.experts.base.strategy_modules` loads it after this one). :func:`push_to_edge_hook_phases` is the Shadow hand's way with a thin
 plate: push it over the edge, then hook the curled fingers round the overhang.
 """
 
@@ -26,8 +26,7 @@ from miga_envs.experts.primitives import (
     yaw_of_mat,
     yaw_of_quat,
 )
-
-FINGERED = ("parallel_jaw", "three_finger", "soft", "dexterous")
+from miga_envs.gripper_types import FINGERED_TYPES
 
 
 # --- Minimal ------------------------------------------------------------------------------------
@@ -45,7 +44,9 @@ def minimal_suction(ex: Expert):
     return top_pick_phases(ex, np.array([p[0], p[1], z]), down_mat(yaw), lift=0.2)
 
 
-@register_strategy("Minimal", "pinch_top", FINGERED, "close the fingers across the cube from above and lift")
+@register_strategy(
+    "Minimal", "pinch_top", FINGERED_TYPES, "close the fingers across the cube from above and lift"
+)
 def minimal_pinch(ex: Expert):
     half = _minimal_half(ex)
     p = ex.obj_pos("box")
@@ -287,7 +288,7 @@ def flatcan_suction(ex: Expert):
 @register_strategy(
     "FlatCase",
     "pinch_top",
-    ("parallel_jaw", "three_finger", "soft", "dexterous"),
+    FINGERED_TYPES,
     "naive baseline: a top-down pinch across the case's short side (the plate is too thin and too wide)",
     default=False,
 )
@@ -298,7 +299,3 @@ def flatcase_pinch_top(ex: Expert):
     yaw, _ = closing_yaw_for_box(yaw_of_quat(ex.obj_quat("case")), half, yaw_of_mat(ex.tcp_mat))
     z = max(p[2], t.stand_top_z + ex.profile.reach_depth + 0.002)
     return top_pick_phases(ex, np.array([p[0], p[1], z]), down_mat(yaw), lift=0.14, approach_height=0.08)
-
-
-# the household flat tasks' strategies register on import of this module
-from miga_envs.experts import flat_household as _household  # noqa: E402,F401

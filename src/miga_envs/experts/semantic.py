@@ -14,8 +14,8 @@
   curls its synergy by force feedback alone, :class:`HandGentleClose`, to a light grip).
 
 The household tasks' strategies (HotPan, RipeFruit, WetPaintBox, LooseLidJar, PaintBucket,
-KitchenKnife) are in :mod:`miga_envs.experts.semantic_household`, imported (registered) at the
-end of this module.
+KitchenKnife) are in :mod:`miga_envs.experts.semantic_household`
+(:func:`~miga_envs.experts.base.strategy_modules` loads it after this one).
 
 Naive baselines (``default=False``): ``naive_rim_pinch`` (UprightCup), ``naive_balance_pick``
 (ToolHandle: at the centre of mass, where the head meets the handle), ``naive_full_close``
@@ -686,7 +686,3 @@ def tool_naive(ex: Expert):
 def fragile_naive(ex: Expert):
     R, grasp, _, _ = _fragile_plan(ex)
     return _naive_top(ex, "fragile", grasp, math.atan2(R[1, 0], R[0, 0]))
-
-
-# strategies of the household tasks: registered with this module
-from miga_envs.experts import semantic_household  # noqa: E402, F401

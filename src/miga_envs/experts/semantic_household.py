@@ -51,6 +51,7 @@ from miga_envs.experts.semantic import (
     RampGrip,
     gentle_lift_phases,
 )
+from miga_envs.gripper_types import FINGERED_TYPES
 
 
 def _approach_descend(
@@ -621,7 +622,7 @@ def bucket_hook(ex: Expert):
 @register_strategy(
     "PaintBucket",
     "naive_top_pick",
-    ("parallel_jaw", "three_finger", "soft", "dexterous"),
+    FINGERED_TYPES,
     "baseline: the ordinary top-down pick across the bucket's body",
     default=False,
 )

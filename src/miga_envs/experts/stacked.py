@@ -20,8 +20,7 @@ from miga_envs.experts.primitives import (
     yaw_of_mat,
     yaw_of_quat,
 )
-
-FINGERED = ("parallel_jaw", "three_finger", "soft", "dexterous")
+from miga_envs.gripper_types import FINGERED_TYPES
 
 
 def _box_top_pick(
@@ -79,7 +78,7 @@ def stacktop_suction(ex: Expert):
 @register_strategy(
     "StackTop",
     "pinch_high",
-    FINGERED,
+    FINGERED_TYPES,
     "close across the top box's narrow side, fingertips stopping above the middle box",
 )
 def stacktop_pinch(ex: Expert):
@@ -96,7 +95,7 @@ def books_suction(ex: Expert):
 @register_strategy(
     "StackedBooks",
     "slide_to_edge_side_grasp",
-    ("parallel_jaw", "three_finger", "soft", "dexterous"),
+    FINGERED_TYPES,
     "slide the top book over the stack's edge, then pinch the overhang from the side",
 )
 def books_slide_side(ex: Expert):
@@ -201,7 +200,7 @@ def covered_suction(ex: Expert):
 @register_strategy(
     "CoveredBox",
     "side_pinch_cover_then_pick",
-    ("parallel_jaw", "three_finger", "soft", "dexterous"),
+    FINGERED_TYPES,
     "pinch the board's overhanging edge from the side, draw it off, then pick the box from above",
 )
 def covered_side_pinch(ex: Expert):
@@ -237,7 +236,3 @@ def covered_side_pinch(ex: Expert):
         ),
         _box_pick_later(ex),
     ]
-
-
-# the strategies of the tasks in miga_envs.tasks.stacked_household
-from miga_envs.experts import stacked_household as _stacked_household  # noqa: E402, F401

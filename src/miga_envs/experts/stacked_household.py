@@ -20,6 +20,7 @@ from miga_envs.experts.primitives import (
     yaw_of_mat,
 )
 from miga_envs.experts.stacked import _box_top_pick
+from miga_envs.gripper_types import FINGERED_TYPES
 
 
 # --- StackedCans ----------------------------------------------------------------------------------
@@ -147,7 +148,7 @@ def pizza_suction(ex: Expert):
 @register_strategy(
     "PizzaBoxOnBox",
     "side_pinch_overhang",
-    ("parallel_jaw", "three_finger", "soft", "dexterous"),
+    FINGERED_TYPES,
     "pinch the pizza box's overhanging edge from the side, closing axis vertical, and lift it",
 )
 def pizza_side_pinch(ex: Expert):
@@ -299,7 +300,7 @@ def plates_suction(ex: Expert):
 @register_strategy(
     "StackedPlates",
     "slide_to_edge_side_grasp",
-    ("parallel_jaw", "three_finger", "soft", "dexterous"),
+    FINGERED_TYPES,
     "slide the top plate over the stack's edge, then pinch the overhang from the side",
 )
 def plates_slide_side(ex: Expert):

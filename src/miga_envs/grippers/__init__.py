@@ -1,5 +1,9 @@
 """Gripper models: one :class:`Gripper` class per taxonomy instance (see docs/grippers.md).
 
+Gripper classes register themselves (:mod:`miga_envs.grippers.registry`): importing this package
+registers the built-in models; a user's gripper registers when its module is imported (name it in
+``MIGA_GRIPPER_MODULES`` or import it first). :data:`GRIPPERS` is the read-only view of them all.
+
 >>> from miga_envs.grippers import make_gripper
 >>> make_gripper("franka_hand").dof
 1
@@ -7,6 +11,8 @@
 
 from __future__ import annotations
 
+# the built-in models register their classes when their modules are imported here (no list to keep)
+from miga_envs.grippers._servo import ServoGripper
 from miga_envs.grippers.base import (
     ALLOWED_COLLISION_BITS,
     ASSET_DIR,
@@ -29,47 +35,11 @@ from miga_envs.grippers.lerobot_arms import (
     SO101SuctionCup,
 )
 from miga_envs.grippers.parallel import FrankaHand, Robotiq2F85
+from miga_envs.grippers.registry import GRIPPERS, MODULES_ENV_VAR, make_gripper
 from miga_envs.grippers.shadow import ShadowHand
 from miga_envs.grippers.soft import Soft2F
 from miga_envs.grippers.suction import CobotPump, SuctionCup, UR10SuctionCup
 from miga_envs.grippers.three_finger import Robotiq3F
-from miga_taxonomy import TaxonomyError, default_taxonomy
-
-#: instance name -> class
-GRIPPERS: dict[str, type[Gripper]] = {
-    cls.name: cls
-    for cls in (
-        FrankaHand,
-        Robotiq2F85,
-        Robotiq3F,
-        Soft2F,
-        UR10SuctionCup,
-        CobotPump,
-        InspireHand,
-        ShadowHand,
-        SO101Jaw,
-        KochJaw,
-        OpenArmGripper,
-        SO101SuctionCup,
-        SO101SoftFingers,
-    )
-}
-
-
-def make_gripper(name: str) -> Gripper:
-    """A fresh gripper for taxonomy instance ``name``; an unknown name lists the valid ones."""
-    if name not in GRIPPERS:
-        known = set(GRIPPERS)
-        if name in default_taxonomy().instance_names:
-            raise TaxonomyError(
-                f"gripper instance {name!r} is in the taxonomy but has no gripper model; "
-                f"gripper instances with a model: {', '.join(sorted(known))}"
-            )
-        raise TaxonomyError(
-            f"unknown gripper instance {name!r}; known gripper instances: {', '.join(sorted(known))}"
-        )
-    return GRIPPERS[name]()
-
 
 __all__ = [
     "ALLOWED_COLLISION_BITS",
@@ -78,13 +48,27 @@ __all__ = [
     "GRIPPERS",
     "GRIPPER_CONAFFINITY",
     "GRIPPER_CONTYPE",
+    "MODULES_ENV_VAR",
     "PROVISIONAL_GRASP",
+    "CobotPump",
     "FrankaHand",
     "GraspParams",
     "Gripper",
     "GripperError",
+    "InspireHand",
+    "KochJaw",
+    "OpenArmGripper",
     "PushConfig",
+    "Robotiq2F85",
+    "Robotiq3F",
+    "SO101Jaw",
+    "SO101SoftFingers",
+    "SO101SuctionCup",
+    "ServoGripper",
+    "ShadowHand",
+    "Soft2F",
     "SuctionCup",
+    "UR10SuctionCup",
     "check_collision_bits",
     "make_gripper",
 ]

@@ -16,12 +16,15 @@ Conventions shared by every gripper (docs/grippers.md has the per-gripper detail
   another gripper link, so closed fingers cannot jam on themselves. Suction pads use ``PAD`` bits;
   purely visual geoms use ``VISUAL`` bits.
 - the scene must be compiled without ``fusestatic`` (the joint-less ``base`` body must survive).
+
+A subclass that sets its own ``name`` registers itself under it (:mod:`miga_envs.grippers.registry`).
 """
 
 from __future__ import annotations
 
 import abc
 import dataclasses
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,6 +42,7 @@ from miga_envs.collision import (
     VISUAL_CONAFFINITY,
     VISUAL_CONTYPE,
 )
+from miga_envs.grippers import registry
 from miga_taxonomy import GripperInstance, default_taxonomy
 
 #: where the gripper MJCF files live
@@ -145,9 +149,16 @@ PROVISIONAL_GRASP = GraspParams(
 
 
 class Gripper(abc.ABC):
-    """Base class for a gripper instance (a name in the taxonomy)."""
+    """Base class for a gripper instance (a name in the taxonomy).
 
-    #: instance name in the taxonomy, e.g. ``"franka_hand"``
+    A subclass that sets ``name`` in its own class body registers itself under that name when it
+    is defined (:data:`miga_envs.grippers.GRIPPERS`, :func:`miga_envs.grippers.make_gripper`); it
+    must then implement every abstract method. A subclass without its own ``name`` (an
+    intermediate base such as :class:`~miga_envs.grippers.suction.SuctionCup`, or a variant of a
+    registered gripper, which the env takes as a ``Gripper`` object) does not register.
+    """
+
+    #: instance name in the taxonomy, e.g. ``"franka_hand"`` (set: the class registers under it)
     name: str = ""
     #: where the tcp goes for a grasp: ``"center"`` of the object, or its ``"top"`` face (suction)
     grasp_target: str = "center"
@@ -172,6 +183,22 @@ class Gripper(abc.ABC):
         self.base_body_id = -1
         self.body_ids: np.ndarray = np.zeros(0, dtype=int)
         self.geom_ids: np.ndarray = np.zeros(0, dtype=int)
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        if "name" not in vars(cls):
+            return  # an intermediate base or a variant: not a gripper instance of its own
+        name = vars(cls)["name"]
+        where = registry.class_path(cls)
+        if not isinstance(name, str) or not name:
+            raise GripperError(f"{where}: `name` must be a non-empty instance name, got {name!r}")
+        missing = _abstract_methods(cls)
+        if missing:
+            raise GripperError(
+                f"{where} sets name {name!r} but does not implement {', '.join(missing)}: a named "
+                f"gripper must be complete (an intermediate base sets no `name`)"
+            )
+        registry.add(cls, name)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, type={self.type!r}, dof={self.dof})"
@@ -291,11 +318,23 @@ class Gripper(abc.ABC):
         return i
 
     @staticmethod
-    def _load(filename: str) -> mujoco.MjSpec:
-        """Load an MJCF file from :data:`ASSET_DIR` and check its collision bits."""
+    def _load(filename: str | os.PathLike) -> mujoco.MjSpec:
+        """Load an MJCF file and check its collision bits: a file name in :data:`ASSET_DIR`, or
+        the absolute path of a file elsewhere (a user's gripper: ``Path(__file__).with_name(...)``)."""
         spec = mujoco.MjSpec.from_file(str(ASSET_DIR / filename))
-        check_collision_bits(spec, filename)
+        check_collision_bits(spec, str(filename))
         return spec
+
+
+def _abstract_methods(cls: type) -> list[str]:
+    """Abstract methods ``cls`` leaves unimplemented, computed as ``ABCMeta`` does (which only sets
+    ``__abstractmethods__`` after ``__init_subclass__`` has run)."""
+    names = {n for n, v in vars(cls).items() if getattr(v, "__isabstractmethod__", False)}
+    for base in cls.__bases__:
+        for n in getattr(base, "__abstractmethods__", ()):
+            if getattr(getattr(cls, n, None), "__isabstractmethod__", False):
+                names.add(n)
+    return sorted(names)
 
 
 def check_collision_bits(spec: mujoco.MjSpec, source: str = "spec") -> None:

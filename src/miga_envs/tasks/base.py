@@ -39,7 +39,7 @@ from miga_envs.tasks.helpers import (
     set_body_mass,
     set_box_half_size,
 )
-from miga_taxonomy import default_taxonomy
+from miga_taxonomy import TASK_CATEGORIES, default_taxonomy
 
 
 class BoundScene(Protocol):
@@ -49,7 +49,8 @@ class BoundScene(Protocol):
     def contacts(self) -> GripperContacts: ...
 
 
-CATEGORIES = ("flat", "stacked", "constrained", "semantic")
+#: the task categories (one home: :data:`miga_taxonomy.TASK_CATEGORIES`)
+CATEGORIES = TASK_CATEGORIES
 #: the object variant every task has: the training objects (the default of ``variant=``)
 TRAIN_VARIANT = "train"
 

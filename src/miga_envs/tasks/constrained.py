@@ -11,7 +11,7 @@
   from under the board and then lifts it.
 
 Six more constrained tasks (CupHolder, FoamInsert, BoardStand, EggCup, BottleRack, BallChannel)
-live in :mod:`miga_envs.tasks.constrained_holders`, imported at the end of this module.
+live in :mod:`miga_envs.tasks.constrained_holders` (:data:`miga_envs.tasks.TASK_MODULES` loads both).
 
 Every task here and in :mod:`miga_envs.tasks.semantic` uses
 :class:`~miga_envs.tasks.base.LiftHoldTask`: success is
@@ -446,7 +446,3 @@ class LowShelf(LiftHoldTask):
         across = float(np.dot(d, np.array([-self.shelf_axis[1], self.shelf_axis[0]])))
         under = bool(0.0 < along < 2 * bx and abs(across) < by and p[2] < self.underside_z)
         return {"under_shelf": under}
-
-
-# --- further constrained tasks, in their own modules (imported here so they register) -----------
-from miga_envs.tasks import constrained_holders as _holders  # noqa: E402,F401

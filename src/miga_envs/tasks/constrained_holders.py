@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 
 from miga_envs.contact import body_touches
+from miga_envs.gripper_types import ALL_TYPES, FINGERED_TYPES
 from miga_envs.registration import register_task
 from miga_envs.tasks.base import LiftHoldTask, SceneLayout, box_inertia, set_box_half_size
 from miga_envs.tasks.flat import SOFT_SOLREF
@@ -468,7 +469,7 @@ class EggCup(LiftHoldTask):
     name = "EggCup"
     fixture_body = "eggcup"
     category = "constrained"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "dexterous")
+    gripper_types = FINGERED_TYPES
     success_height = 0.10
     max_episode_steps = 250
     hold_steps = 10
@@ -602,7 +603,7 @@ class BottleRack(LiftHoldTask):
     name = "BottleRack"
     fixture_body = "rack"
     category = "constrained"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
+    gripper_types = ALL_TYPES
     success_height = 0.10
     max_episode_steps = 250
     hold_steps = 10
@@ -738,7 +739,7 @@ class BallChannel(LiftHoldTask):
     name = "BallChannel"
     fixture_body = "channel"
     category = "constrained"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "dexterous")
+    gripper_types = FINGERED_TYPES
     success_height = 0.10
     max_episode_steps = 250
     hold_steps = 10

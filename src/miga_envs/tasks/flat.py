@@ -12,8 +12,8 @@
   axis it is too long for any aperture); a suction cup seals only along the top line.
 
 Six more (a sponge, a remote, a tin, a cutting board, a bottle, a bar of soap) live in
-:mod:`miga_envs.tasks.flat_household`, imported at the end of this module so that they register
-with it; docs/tasks_flat.md describes all nine.
+:mod:`miga_envs.tasks.flat_household` (:data:`miga_envs.tasks.TASK_MODULES` loads both);
+docs/tasks_flat.md describes all nine.
 
 Every task here and in :mod:`miga_envs.tasks.stacked` derives from
 :class:`~miga_envs.tasks.base.LiftHoldTask`:
@@ -31,6 +31,7 @@ import numpy as np
 
 from miga_envs.collision import DYNAMIC_CONAFFINITY, STATIC_CONTYPE
 from miga_envs.contact import body_touches
+from miga_envs.gripper_types import ALL_TYPES, FINGERED_TYPES
 from miga_envs.registration import register_task
 from miga_envs.tasks.base import FULL_SIZE_ARMS, LiftHoldTask, SceneLayout, refuse_cells
 from miga_envs.tasks.helpers import (
@@ -221,7 +222,7 @@ class FlatBall(LiftHoldTask):
     # tasks opened to so101 for the measurement)
     tabletop_platforms = ("so101",)
     category = "flat"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "dexterous")
+    gripper_types = FINGERED_TYPES
     instruction_templates = (
         "pick up the tennis ball",
         "lift the ball off the table",
@@ -371,7 +372,7 @@ class FlatCan(LiftHoldTask):
     # so101 --episodes 20`, tasks opened to so101 for the measurement)
     tabletop_platforms = ("so101",)
     category = "flat"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
+    gripper_types = ALL_TYPES
     instruction_templates = (
         "pick up the can lying on its side",
         "lift the fallen can",
@@ -468,7 +469,3 @@ class FlatCan(LiftHoldTask):
         """Can pose (7), radius, half length."""
         o = self.objects["can"]
         return np.concatenate([o.pos(data), o.quat(data), [self.radius, self.half_length]]).astype(np.float32)
-
-
-# the household flat tasks (a module of their own) register on import of this one
-from miga_envs.tasks import flat_household as _household  # noqa: E402,F401

@@ -25,6 +25,7 @@ import math
 import mujoco
 import numpy as np
 
+from miga_envs.gripper_types import FINGERED_TYPES
 from miga_envs.registration import register_task
 from miga_envs.tasks.base import FULL_SIZE_ARMS, LiftHoldTask, SceneLayout, refuse_cells
 from miga_envs.tasks.flat import POROUS_CONAFFINITY, POROUS_CONTYPE, SOFT_SOLREF, FlatCase
@@ -111,7 +112,7 @@ class FlatSponge(_TableBoxTask):
     """
 
     name = "FlatSponge"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "dexterous")
+    gripper_types = FINGERED_TYPES
     instruction_templates = (
         "pick up the sponge",
         "lift the kitchen sponge off the table",

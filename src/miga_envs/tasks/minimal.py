@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from miga_envs.gripper_types import FINGERED_TYPES
 from miga_envs.registration import register_task
 from miga_envs.tasks.base import SceneLayout, Task
 
@@ -33,7 +34,7 @@ class Minimal(Task):
     gripper_instructions = {
         "suction": "seal on the cube's top face and lift it",
         **dict.fromkeys(
-            ("parallel_jaw", "three_finger", "soft", "dexterous"),
+            FINGERED_TYPES,
             "close across the cube from above and lift it",
         ),
     }

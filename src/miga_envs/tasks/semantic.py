@@ -8,8 +8,8 @@
   gripper presses on it harder than its crush force; a sturdy distractor box stands next to it.
 
 Six more semantic tasks with household objects (HotPan, RipeFruit, WetPaintBox, LooseLidJar,
-PaintBucket, KitchenKnife) live in :mod:`miga_envs.tasks.semantic_household`, registered when this
-module is imported (at its end). The category's page is docs/tasks_semantic.md.
+PaintBucket, KitchenKnife) live in :mod:`miga_envs.tasks.semantic_household` (:data:`miga_envs.tasks.TASK_MODULES` loads
+both). The category's page is docs/tasks_semantic.md.
 
 The rules track their constraint over the whole episode (from the end of the settling steps):
 ``info`` reports the running record (``max_tilt_deg``, ``rim_contact``, ``head_contact``,
@@ -24,6 +24,7 @@ import math
 import mujoco
 import numpy as np
 
+from miga_envs.gripper_types import FINGERED_TYPES
 from miga_envs.registration import register_task
 from miga_envs.tasks.base import LiftHoldTask, SceneLayout, box_inertia, refuse_cells, set_box_half_size
 from miga_envs.tasks.helpers import (
@@ -367,7 +368,7 @@ class FragileBox(LiftHoldTask):
     # the gentle grip through the lift (0/20) (`bench/bench_expert_success.py --tasks
     # FragileBox --platforms so101 --episodes 20`, tasks opened to so101 for the measurement)
     category = "semantic"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "dexterous")
+    gripper_types = FINGERED_TYPES
     success_height = 0.10
     max_episode_steps = 250
     hold_steps = 10
@@ -474,7 +475,3 @@ class FragileBox(LiftHoldTask):
             "crush_force": float(self.crush_force),
             "crushed": bool(self.max_force > self.crush_force),
         }
-
-
-# household tasks (HotPan, RipeFruit, ...): registered with this module
-from miga_envs.tasks import semantic_household  # noqa: E402, F401

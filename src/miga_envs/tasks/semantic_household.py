@@ -25,6 +25,7 @@ import math
 import mujoco
 import numpy as np
 
+from miga_envs.gripper_types import ALL_TYPES, FINGERED_TYPES
 from miga_envs.registration import register_task
 from miga_envs.tasks.base import LiftHoldTask, SceneLayout, box_inertia, set_box_half_size
 from miga_envs.tasks.flat import POROUS_CONAFFINITY, POROUS_CONTYPE
@@ -81,7 +82,7 @@ class HotPan(LiftHoldTask):
 
     name = "HotPan"
     category = "semantic"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
+    gripper_types = ALL_TYPES
     success_height = 0.10
     max_episode_steps = 250
     hold_steps = 10
@@ -616,7 +617,7 @@ class PaintBucket(LiftHoldTask):
 
     name = "PaintBucket"
     category = "semantic"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "dexterous")
+    gripper_types = FINGERED_TYPES
     success_height = 0.10
     max_episode_steps = 250
     hold_steps = 10

@@ -13,8 +13,7 @@
   edge from the side, draw it away, then pick the box.
 
 Six more (StackedCans, BallOnGlass, PizzaBoxOnBox, RodAcrossBlocks, PotLid, StackedPlates) live in
-:mod:`miga_envs.tasks.stacked_household`, imported at the end of this module so that they
-register with the category.
+:mod:`miga_envs.tasks.stacked_household` (:data:`miga_envs.tasks.TASK_MODULES` loads both).
 
 Success rules follow :class:`miga_envs.tasks.base.LiftHoldTask` (lifted by the task's height,
 held, for ``hold_steps`` steps, the constraint holding throughout).
@@ -28,6 +27,7 @@ import mujoco
 import numpy as np
 
 from miga_envs.contact import body_touches
+from miga_envs.gripper_types import ALL_TYPES, FINGERED_TYPES
 from miga_envs.registration import register_task
 from miga_envs.tasks.base import LiftHoldTask, SceneLayout, refuse_cells
 from miga_envs.tasks.flat import SOFT_SOLREF
@@ -86,7 +86,7 @@ class StackTop(_StaysPut, LiftHoldTask):
     # (`bench/bench_expert_success.py --tasks StackTop --platforms so101 --episodes 20`, tasks
     # opened to so101 for the measurement)
     category = "stacked"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
+    gripper_types = ALL_TYPES
     instruction_templates = (
         "take the top box off the stack without moving the others",
         "lift the top box from the pile and leave the rest in place",
@@ -94,7 +94,7 @@ class StackTop(_StaysPut, LiftHoldTask):
     gripper_instructions = {
         "suction": "seal on the top box's top face and lift it off the stack",
         **dict.fromkeys(
-            ("parallel_jaw", "three_finger", "soft", "dexterous"),
+            FINGERED_TYPES,
             "close across the top box's narrow side, fingertips stopping above the middle box, and lift it off",
         ),
     }
@@ -225,7 +225,7 @@ class StackedBooks(_StaysPut, LiftHoldTask):
     # (`bench/bench_expert_success.py --tasks StackedBooks --platforms so101 --episodes 20`,
     # tasks opened to so101 for the measurement)
     category = "stacked"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
+    gripper_types = ALL_TYPES
     instruction_templates = (
         "take the top book off the stack",
         "lift the thin book from the top of the pile, leaving the rest",
@@ -233,7 +233,7 @@ class StackedBooks(_StaysPut, LiftHoldTask):
     gripper_instructions = {
         "suction": "seal on the top book's cover and lift it",
         **dict.fromkeys(
-            ("parallel_jaw", "three_finger", "soft", "dexterous"),
+            FINGERED_TYPES,
             "slide the top book over the stack's edge, then pinch the overhang from the side and lift it",
         ),
     }
@@ -401,7 +401,7 @@ class CoveredBox(LiftHoldTask):
     # gripper) (`bench/bench_expert_success.py --tasks CoveredBox --platforms so101 --episodes
     # 20`, tasks opened to so101 for the measurement)
     category = "stacked"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
+    gripper_types = ALL_TYPES
     instruction_templates = (
         "uncover the box hidden under the board and pick it up",
         "get the box out from under the board",
@@ -409,7 +409,7 @@ class CoveredBox(LiftHoldTask):
     gripper_instructions = {
         "suction": "lift the board off by its centre, drop it beside the stand, then seal on the box's top and lift it",
         **dict.fromkeys(
-            ("parallel_jaw", "three_finger", "soft", "dexterous"),
+            FINGERED_TYPES,
             "pinch the board's overhanging edge from the side, draw it off, then pick the box from above",
         ),
     }
@@ -540,7 +540,3 @@ class CoveredBox(LiftHoldTask):
         return np.concatenate([b.pos(data), b.quat(data), c.pos(data), c.quat(data), self.box_half]).astype(
             np.float32
         )
-
-
-# more stacked tasks live in their own modules; importing them here registers them with the rest
-from miga_envs.tasks import stacked_household as _stacked_household  # noqa: E402, F401

@@ -23,6 +23,7 @@ import math
 import mujoco
 import numpy as np
 
+from miga_envs.gripper_types import ALL_TYPES, FINGERED_TYPES
 from miga_envs.registration import register_task
 from miga_envs.tasks.base import LiftHoldTask, SceneLayout, refuse_cells
 from miga_envs.tasks.flat import SOFT_SOLREF
@@ -72,7 +73,7 @@ class StackedCans(_StaysPut, LiftHoldTask):
 
     name = "StackedCans"
     category = "stacked"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
+    gripper_types = ALL_TYPES
     instruction_templates = (
         "take the top can off the other one without knocking it over",
         "lift the upper can from the stack of two and leave the lower can standing",
@@ -207,7 +208,7 @@ class BallOnGlass(_StaysPut, LiftHoldTask):
 
     name = "BallOnGlass"
     category = "stacked"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
+    gripper_types = ALL_TYPES
     instruction_templates = (
         "take the ball off the glass without knocking the glass over",
         "lift the ball resting on the glass and leave the glass standing",
@@ -359,7 +360,7 @@ class PizzaBoxOnBox(_StaysPut, LiftHoldTask):
 
     name = "PizzaBoxOnBox"
     category = "stacked"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
+    gripper_types = ALL_TYPES
     instruction_templates = (
         "take the pizza box off the carton",
         "lift the flat box lying on the carton and leave the carton where it is",
@@ -367,7 +368,7 @@ class PizzaBoxOnBox(_StaysPut, LiftHoldTask):
     gripper_instructions = {
         "suction": "seal on the pizza box's lid at its centre and lift it",
         **dict.fromkeys(
-            ("parallel_jaw", "three_finger", "soft", "dexterous"),
+            FINGERED_TYPES,
             "pinch the pizza box's overhanging edge from the side, closing vertically, and lift it",
         ),
     }
@@ -504,7 +505,7 @@ class RodAcrossBlocks(_StaysPut, LiftHoldTask):
 
     name = "RodAcrossBlocks"
     category = "stacked"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "dexterous")
+    gripper_types = FINGERED_TYPES
     instruction_templates = (
         "take the rod off the two blocks without knocking them",
         "lift the stick lying across the blocks and leave the blocks standing",
@@ -645,7 +646,7 @@ class PotLid(_StaysPut, LiftHoldTask):
 
     name = "PotLid"
     category = "stacked"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
+    gripper_types = ALL_TYPES
     instruction_templates = (
         "take the lid off the pot",
         "lift the lid from the pot and leave the pot where it stands",
@@ -653,7 +654,7 @@ class PotLid(_StaysPut, LiftHoldTask):
     gripper_instructions = {
         "suction": "seal on the lid's flat face beside the knob and lift it off",
         **dict.fromkeys(
-            ("parallel_jaw", "three_finger", "soft", "dexterous"),
+            FINGERED_TYPES,
             "close on the lid's knob from above and lift the lid off",
         ),
     }
@@ -818,7 +819,7 @@ class StackedPlates(_StaysPut, LiftHoldTask):
 
     name = "StackedPlates"
     category = "stacked"
-    gripper_types = ("parallel_jaw", "three_finger", "soft", "suction", "dexterous")
+    gripper_types = ALL_TYPES
     instruction_templates = (
         "take the top plate off the stack",
         "lift the uppermost plate from the pile, leaving the others",
@@ -826,7 +827,7 @@ class StackedPlates(_StaysPut, LiftHoldTask):
     gripper_instructions = {
         "suction": "seal on the top plate's centre and lift it",
         **dict.fromkeys(
-            ("parallel_jaw", "three_finger", "soft", "dexterous"),
+            FINGERED_TYPES,
             "slide the top plate over the stack's edge, then pinch the overhang from the side and lift it",
         ),
     }

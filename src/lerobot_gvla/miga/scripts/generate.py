@@ -25,11 +25,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from lerobot_gvla.miga.executor_options import ExecutorOptions
 from lerobot_gvla.miga.scripts._common import run
 
 
 @dataclass
-class GenerateConfig:
+class PlanFlags:
+    """What ``miga-generate`` writes: tasks x platforms x grippers, the episodes and their files."""
+
     repo_id: str = ""
     # output dataset folder; "{shard_index}" is replaced by the shard index
     root: Path | None = None
@@ -66,11 +69,6 @@ class GenerateConfig:
     max_steps: int | None = None
     # retries (new derived seeds) of an episode that fails without an injected failure
     max_retries: int = 2
-    # where the shard tasks run: local (worker processes), slurm (a job array), ray (a Ray cluster)
-    executor: str = "local"
-    # local: worker processes (0 or 1: one shard after the other in this process);
-    # slurm / ray: most shard tasks running at once (0: no limit)
-    num_workers: int | None = None
     # episodes per part: a run of episodes of one (task, platform, gripper) cell
     episodes_per_part: int = 10
     # shards (executor tasks, the unit of parallel work and of resume), each a run of whole parts;
@@ -78,21 +76,6 @@ class GenerateConfig:
     num_shards: int = 0
     # write only this shard, as an independent dataset (your own scheduler; merge with miga-merge)
     shard_index: int | None = None
-    # slurm: partition, time limit per task (sbatch syntax), memory per task (8G), quality of
-    # service, job name, environment set-up command (default: activate this venv), more sbatch
-    # directives ('{account: me}')
-    partition: str | None = None
-    time: str | None = None
-    mem: str | None = None
-    qos: str | None = None
-    job_name: str = "miga-generate"
-    env_command: str | None = None
-    sbatch_args: dict[str, str] = field(default_factory=dict)
-    # slurm / ray: CPUs reserved per shard task
-    cpus_per_task: int = 1
-    # ray: cluster address (default: RAY_ADDRESS, else a new local instance) and memory per CPU
-    ray_address: str | None = None
-    mem_per_cpu_gb: float = 2.0
     # validate the merged dataset (videos decoded)
     validate: bool = True
     # RGB video codec: h264 (libx264 ultrafast, the cheapest to write) or libsvtav1 (LeRobot's
@@ -103,13 +86,17 @@ class GenerateConfig:
     streaming_encoding: bool = True
     # keep the work folder (<root>.miga-parts: shard datasets, executor logs) after merging
     keep_parts: bool = False
-    mp_start_method: str = "spawn"
     # after generating, push to this hub id or folder
     push_to: str | None = None
 
 
+@dataclass
+class GenerateConfig(ExecutorOptions, PlanFlags):
+    """The flags of ``miga-generate``: the plan's (:class:`PlanFlags`), then where the shard tasks run
+    (:class:`ExecutorOptions`: ``--executor``, ``--num_workers``, the Slurm and Ray options)."""
+
+
 def _body(cfg: GenerateConfig) -> int:
-    from lerobot_gvla.miga.executors import ExecutorOptions
     from lerobot_gvla.miga.generate import GenerationPlan, check_source_option, generate
     from lerobot_gvla.miga.hub import push_dataset
     from lerobot_gvla.miga.schema import MigaFormatError
@@ -131,26 +118,11 @@ def _body(cfg: GenerateConfig) -> int:
         if cfg.shard_index is None:
             raise MigaFormatError("--root contains {shard_index} but no --shard_index is given")
         root = Path(str(root).replace("{shard_index}", str(cfg.shard_index)))
-    local = cfg.executor == "local"
     if cfg.push_to and cfg.executor == "slurm":
         raise MigaFormatError(
             "--push_to cannot follow --executor=slurm (the jobs finish later): push with miga-hub when the merge job is done"
         )
-    executor = ExecutorOptions(
-        executor=cfg.executor,
-        num_workers=(1 if local else None) if cfg.num_workers is None else cfg.num_workers,
-        start_method=cfg.mp_start_method,
-        partition=cfg.partition,
-        cpus_per_task=cfg.cpus_per_task,
-        time=cfg.time,
-        mem=cfg.mem,
-        qos=cfg.qos,
-        job_name=cfg.job_name,
-        env_command=cfg.env_command,
-        sbatch_args=dict(cfg.sbatch_args),
-        ray_address=cfg.ray_address,
-        mem_per_cpu_gb=cfg.mem_per_cpu_gb,
-    )
+    executor = ExecutorOptions.of(cfg)
     if cfg.source == "synthetic":
         options = {"image_size": cfg.image_size, "render": cfg.render, "depth": cfg.depth}
     else:
