@@ -105,7 +105,7 @@ def _median(runs: list[dict]) -> dict:
 
 
 def _plan(cfg: BenchConfig, render: bool, repo_id: str, workers: int = 1, writer: dict | None = None):
-    from lerobot_gvla.miga.generate import GenerationPlan
+    from miga_dataset.generate import GenerationPlan
 
     if cfg.source == "synthetic":
         length = cfg.episode_length or 100
@@ -143,8 +143,8 @@ def _plan(cfg: BenchConfig, render: bool, repo_id: str, workers: int = 1, writer
 
 def step_episodes(cfg: BenchConfig, render: bool):
     """The source alone; returns its episodes (header, frames) and the timing."""
-    from lerobot_gvla.miga.generate import resolve_cells
-    from lerobot_gvla.miga.sources import EpisodeSpec, episode_seed, make_source
+    from miga_dataset.generate import resolve_cells
+    from miga_dataset.sources import EpisodeSpec, episode_seed, make_source
 
     plan = _plan(cfg, render, "bench/step")
     warm = make_source(plan.source, **plan.source_options)
@@ -171,7 +171,7 @@ def write_lerobot(episodes, layout, root: Path) -> dict:
     """Plain LeRobot recording of the same frames (LeRobot's default encoders, no MiGA feature)."""
     from lerobot.datasets import LeRobotDataset
 
-    from lerobot_gvla.miga.schema import (
+    from miga_dataset.schema import (
         ACTION_KEY,
         ENV_STATE_KEY,
         STATE_KEY,
@@ -203,7 +203,7 @@ def write_lerobot(episodes, layout, root: Path) -> dict:
 
 def write_miga(episodes, layout, cell, root: Path, **writer) -> dict:
     """The frames through :class:`MigaDatasetWriter` (``writer``: its encoding options)."""
-    from lerobot_gvla.miga.writer import MigaDatasetWriter
+    from miga_dataset.writer import MigaDatasetWriter
 
     with Timer() as t:
         w = MigaDatasetWriter(
@@ -246,7 +246,7 @@ def _video_mb(root: Path) -> float:
 def run_generate(
     cfg: BenchConfig, render: bool, root: Path, num_workers: int, writer: dict | None = None
 ) -> dict:
-    from lerobot_gvla.miga.generate import generate
+    from miga_dataset.generate import generate
 
     plan = _plan(cfg, render, "bench/gen", workers=num_workers, writer=writer)
     s = generate(plan, root, num_workers=num_workers, progress=False)
@@ -262,7 +262,7 @@ def strip_miga(src: Path, dst: Path) -> Path:
     """The same LeRobot dataset without anything MiGA adds."""
     import pyarrow.parquet as pq
 
-    from lerobot_gvla.miga.schema import index_keys
+    from miga_dataset.schema import index_keys
 
     drop = set(index_keys())
     shutil.copytree(src, dst)
@@ -316,7 +316,7 @@ def bench_loader(roots: dict[str, Path], cfg: BenchConfig) -> dict:
 def main(argv: list[str] | None = None) -> dict:
     import draccus
 
-    from lerobot_gvla.miga.scripts._common import quiet_codecs
+    from miga_dataset.scripts._common import quiet_codecs
 
     quiet_codecs()
     cfg = draccus.parse(BenchConfig, args=sys.argv[1:] if argv is None else argv)

@@ -39,7 +39,7 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("SVT_LOG", "1")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-#: the last commit whose ``src/lerobot_gvla/miga/generate.py`` has the home-made worker pool
+#: the last commit whose ``src/miga_dataset/generate.py`` has the home-made worker pool
 POOL_COMMIT = "b354848"
 REPO = Path(__file__).resolve().parents[1]
 VARIANTS = ("pool", "local", "local_novalidate", "inprocess")
@@ -85,7 +85,7 @@ def _plan(cfg: BenchConfig) -> dict:
 _POOL_RUN = """
 import json, sys
 import miga_generate_pool as g
-from lerobot_gvla.miga.scripts._common import quiet_codecs
+from miga_dataset.scripts._common import quiet_codecs
 quiet_codecs()
 plan = g.GenerationPlan(**json.loads(sys.argv[1]))
 print(json.dumps(g.generate(plan, sys.argv[2], num_workers=int(sys.argv[3]), progress=False)))
@@ -93,9 +93,9 @@ print(json.dumps(g.generate(plan, sys.argv[2], num_workers=int(sys.argv[3]), pro
 
 _LOCAL_RUN = """
 import json, sys
-from lerobot_gvla.miga.executors import ExecutorOptions
-from lerobot_gvla.miga.generate import GenerationPlan, generate
-from lerobot_gvla.miga.scripts._common import quiet_codecs
+from miga_dataset.executors import ExecutorOptions
+from miga_dataset.generate import GenerationPlan, generate
+from miga_dataset.scripts._common import quiet_codecs
 quiet_codecs()
 plan = GenerationPlan(**json.loads(sys.argv[1]))
 opts = ExecutorOptions(num_workers=int(sys.argv[3]))
@@ -106,7 +106,7 @@ print(json.dumps(generate(plan, sys.argv[2], executor=opts, validate=sys.argv[4]
 def _pool_module(work: Path) -> Path | None:
     """The former ``generate.py`` as ``miga_generate_pool``, or ``None`` without the git history."""
     src = subprocess.run(
-        ["git", "-C", str(REPO), "show", f"{POOL_COMMIT}:src/lerobot_gvla/miga/generate.py"],
+        ["git", "-C", str(REPO), "show", f"{POOL_COMMIT}:src/miga_dataset/generate.py"],
         capture_output=True,
         text=True,
     )

@@ -315,8 +315,8 @@ def saving_checkpoint(original):
         import shutil
 
         from lerobot_gvla.checkpoints import CheckpointError, resume_hint, run_folder_of
-        from lerobot_gvla.miga.aggregate import is_out_of_space  # OSError or safetensors' text
-        from lerobot_gvla.miga.atomic import follow_umask_tree
+        from miga_dataset.aggregate import is_out_of_space  # OSError or safetensors' text
+        from miga_dataset.atomic import follow_umask_tree
 
         existed = Path(checkpoint_dir).exists()
         try:
@@ -373,7 +373,7 @@ def own_error_types() -> tuple[type[BaseException], ...]:
 
     from lerobot_gvla.checkpoints import CheckpointError
     from lerobot_gvla.env_config import MigaEnvConfigError
-    from lerobot_gvla.miga.schema import MigaFormatError
+    from miga_dataset.schema import MigaFormatError
     from miga_envs.errors import MigaEnvError
     from miga_taxonomy import TaxonomyError
 

@@ -31,7 +31,7 @@ from lerobot.lerobot_types import EnvTransition, TransitionKey
 from lerobot.processor import ProcessorStep, ProcessorStepRegistry
 from lerobot.utils.constants import ACTION, OBS_STATE
 
-from lerobot_gvla.miga.schema import LayoutMismatchError, describe_layout, feature_layout
+from miga_dataset.schema import LayoutMismatchError, describe_layout, feature_layout
 
 #: ``trained_layout`` entries: what -> feature key
 LAYOUT_KEYS = {"state": OBS_STATE, "action": ACTION}
@@ -45,7 +45,7 @@ NEW_RUN_HINT = (
 
 def features_layout(features: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
     """``{"state": {...}, "action": {...}}``: layout name, names and dimension of LeRobot dataset features
-    (the layout name by the rule the MiGA writer and tagger record, :func:`~lerobot_gvla.miga.schema.feature_layout`)."""
+    (the layout name by the rule the MiGA writer and tagger record, :func:`~miga_dataset.schema.feature_layout`)."""
     out: dict[str, dict[str, Any]] = {}
     for what, key in LAYOUT_KEYS.items():
         ft = features.get(key) or {}

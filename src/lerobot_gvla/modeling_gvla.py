@@ -193,7 +193,7 @@ class GVLAPolicy(PreTrainedPolicy):
 
         The weights get the umask's mode: safetensors writes them through a 0600 temporary file.
         """
-        from lerobot_gvla.miga.atomic import follow_umask
+        from miga_dataset.atomic import follow_umask
 
         super()._save_pretrained(save_directory, state_dict=state_dict)
         follow_umask(Path(save_directory).glob("*.safetensors"))

@@ -155,8 +155,8 @@ def read_dataset_vocabulary(dataset_meta: Any) -> DatasetGripperInfo | None:
 
 
 def _read_miga_extras(dataset_meta: Any, label: str, outside: dict[str, list[str]]):
-    from lerobot_gvla.miga.metadata import read_miga_info
-    from lerobot_gvla.miga.schema import MigaFormatError
+    from miga_dataset.metadata import read_miga_info
+    from miga_dataset.schema import MigaFormatError
 
     root = getattr(dataset_meta, "root", None)
     names = [n for level in GRIPPER_LEVELS for n in outside[level]]

@@ -1,6 +1,6 @@
 """One home for the names of the gripper-identity contract (standard library only).
 
-The dataset format (``lerobot_gvla.miga``), the policy (``lerobot_gvla``) and the simulator
+The dataset format (``miga_dataset``), the policy (``lerobot_gvla``) and the simulator
 (``miga_envs``) all import these names from here, so a level, a batch key or an episode column is
 spelt once.
 

@@ -17,7 +17,7 @@ from lerobot_gvla.benchmark.protocol import (
     is_eval_seed,
     parse_cell_name,
 )
-from lerobot_gvla.miga.sources import Cell, episode_seed
+from miga_dataset.sources import Cell, episode_seed
 from miga_taxonomy import default_taxonomy
 
 

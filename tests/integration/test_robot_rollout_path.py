@@ -61,7 +61,7 @@ TRAIN_ARGS = (
 @pytest.fixture(scope="module")
 def joint_dataset(tmp_path_factory) -> Path:
     """Two SO-101 episodes in LeRobot's joint-position layout, cameras as a follower records them."""
-    from lerobot_gvla.miga.scripts.generate import main
+    from miga_dataset.scripts.generate import main
 
     root = tmp_path_factory.mktemp("so101") / "ds"
     args = [
@@ -165,7 +165,7 @@ def test_rollout_path_gives_the_dataset_path_action_with_the_robot_names(joint_d
     from lerobot.utils.constants import OBS_STR
     from lerobot.utils.feature_utils import build_dataset_frame
 
-    from lerobot_gvla.miga.schema import GRIPPER_KEYS
+    from miga_dataset.schema import GRIPPER_KEYS
 
     obs_hw, action_hw = _so101_hw_features()
     assert list(action_hw) == list(SO101_FOLLOWER)
@@ -202,7 +202,7 @@ def test_robot_of_another_layout_is_refused_naming_both(checkpoint):
     from lerobot.utils.constants import OBS_STR
     from lerobot.utils.feature_utils import build_dataset_frame
 
-    from lerobot_gvla.miga.schema import LayoutMismatchError
+    from miga_dataset.schema import LayoutMismatchError
     from miga_taxonomy import EEF_DELTA_ACTION_NAMES, EEF_STATE_NAMES
 
     obs_hw = {**{n: float for n in EEF_STATE_NAMES}, **{c: (IMG, IMG, 3) for c in CAMERAS}}
@@ -223,7 +223,7 @@ def test_eval_env_of_another_layout_is_refused_at_start_up(checkpoint):
     from lerobot.policies.factory import make_policy
 
     from lerobot_gvla.env_config import MigaEnvConfig
-    from lerobot_gvla.miga.schema import LayoutMismatchError
+    from miga_dataset.schema import LayoutMismatchError
 
     cfg = PreTrainedConfig.from_pretrained(checkpoint)
     cfg.pretrained_path = checkpoint
@@ -240,8 +240,8 @@ def test_finetune_on_another_layout_needs_a_new_run(checkpoint, tmp_path):
     from lerobot.datasets import LeRobotDataset
     from lerobot.policies.factory import make_policy
 
-    from lerobot_gvla.miga.generate import GenerationPlan, generate
-    from lerobot_gvla.miga.schema import LayoutMismatchError
+    from miga_dataset.generate import GenerationPlan, generate
+    from miga_dataset.schema import LayoutMismatchError
 
     root = tmp_path / "eef"
     plan = GenerationPlan(

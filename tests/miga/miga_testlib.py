@@ -13,7 +13,7 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("SVT_LOG", "1")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from lerobot_gvla.miga.scripts._common import quiet_codecs
+from miga_dataset.scripts._common import quiet_codecs
 
 quiet_codecs()
 
@@ -21,7 +21,7 @@ IMAGE_SIZE = 48  # x265 "lossless" HEVC is not exact on 32x32 frames (depth), it
 
 
 def synthetic_plan(repo_id: str = "test/miga_synth", **kw):
-    from lerobot_gvla.miga.generate import GenerationPlan
+    from miga_dataset.generate import GenerationPlan
 
     base = dict(
         repo_id=repo_id,
@@ -42,7 +42,7 @@ def synthetic_plan(repo_id: str = "test/miga_synth", **kw):
 @pytest.fixture(scope="session")
 def synth_dataset(tmp_path_factory) -> tuple[Path, object]:
     """A generated synthetic MiGA dataset (2 grippers x 3 episodes, one injected failure)."""
-    from lerobot_gvla.miga.generate import generate
+    from miga_dataset.generate import generate
 
     root = tmp_path_factory.mktemp("synth") / "ds"
     plan = synthetic_plan()
@@ -80,7 +80,7 @@ def make_plain_dataset(
     their layout cannot be known); other sizes, or ``named=False``, are unnamed."""
     from lerobot.datasets import LeRobotDataset
 
-    from lerobot_gvla.miga.schema import ACTION_NAMES, STATE_NAMES
+    from miga_dataset.schema import ACTION_NAMES, STATE_NAMES
 
     feats = {
         "observation.images.front": {

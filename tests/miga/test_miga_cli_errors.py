@@ -14,12 +14,12 @@ import pyarrow.parquet as pq
 import pytest
 from miga_testlib import leftovers
 
-from lerobot_gvla.miga.scripts.generate import main as generate_main
-from lerobot_gvla.miga.scripts.hub import main as hub_main
-from lerobot_gvla.miga.scripts.info import main as info_main
-from lerobot_gvla.miga.scripts.merge import main as merge_main
-from lerobot_gvla.miga.scripts.tag import main as tag_main
-from lerobot_gvla.miga.scripts.validate import main as validate_main
+from miga_dataset.scripts.generate import main as generate_main
+from miga_dataset.scripts.hub import main as hub_main
+from miga_dataset.scripts.info import main as info_main
+from miga_dataset.scripts.merge import main as merge_main
+from miga_dataset.scripts.tag import main as tag_main
+from miga_dataset.scripts.validate import main as validate_main
 
 GEN = ["--repo_id", "test/gen", "--source", "synthetic", "--tasks", "[SyntheticLift]"]
 GEN += ["--grippers", "[franka_hand]", "--episodes_per_cell", "2", "--episodes_per_part", "2"]
@@ -108,7 +108,7 @@ def test_stdout_closed_early_is_no_traceback(synth_dataset):
     root, _ = synth_dataset
     for module in ("info", "validate"):
         proc = subprocess.Popen(
-            [sys.executable, "-m", f"lerobot_gvla.miga.scripts.{module}", "--root", str(root)],
+            [sys.executable, "-m", f"miga_dataset.scripts.{module}", "--root", str(root)],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
         )

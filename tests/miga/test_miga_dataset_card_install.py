@@ -11,9 +11,9 @@ import pytest
 from huggingface_hub import DatasetCard
 from test_miga_hub_card import LocalHub
 
-from lerobot_gvla.miga.hub import composition_markdown
-from lerobot_gvla.miga.info import composition
-from lerobot_gvla.miga.scripts.hub import main as hub_main
+from miga_dataset.hub import composition_markdown
+from miga_dataset.info import composition
+from miga_dataset.scripts.hub import main as hub_main
 
 REPO = "someone/miga_synth"
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from miga_testlib import IMAGE_SIZE
 
-from lerobot_gvla.miga.schema import MigaFormatError, depth_key, rgb_key
-from lerobot_gvla.miga.sources import Cell, EpisodeSpec, make_source
-from lerobot_gvla.miga.validate import validate_dataset
-from lerobot_gvla.miga.writer import (
+from miga_dataset.schema import MigaFormatError, depth_key, rgb_key
+from miga_dataset.sources import Cell, EpisodeSpec, make_source
+from miga_dataset.validate import validate_dataset
+from miga_dataset.writer import (
     MigaDatasetWriter,
     MigaStreamingEncoder,
     _skip_noop_image_embedding,
@@ -236,8 +236,8 @@ def test_images_in_parquet_still_embedded(tmp_path):
 
 def test_generate_flags(tmp_path):
     """``--vcodec`` / ``--streaming_encoding`` reach the datasets and the plan."""
-    from lerobot_gvla.miga.generate import GenerationPlan
-    from lerobot_gvla.miga.scripts.generate import main as generate_main
+    from miga_dataset.generate import GenerationPlan
+    from miga_dataset.scripts.generate import main as generate_main
 
     a = GenerationPlan(repo_id="x", tasks=["t"], platforms=["p"], grippers=["g"])
     b = GenerationPlan(repo_id="x", tasks=["t"], platforms=["p"], grippers=["g"], streaming_encoding=False)

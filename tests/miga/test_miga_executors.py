@@ -19,13 +19,13 @@ import numpy as np
 import pytest
 from miga_testlib import IMAGE_SIZE, synthetic_plan
 
-from lerobot_gvla.miga.executors import ExecutorOptions
-from lerobot_gvla.miga.generate import generate, parts_dir_for
-from lerobot_gvla.miga.metadata import MigaMetadata
-from lerobot_gvla.miga.schema import MigaFormatError
-from lerobot_gvla.miga.scripts.generate import main as generate_main
-from lerobot_gvla.miga.sources import SyntheticSource
-from lerobot_gvla.miga.validate import validate_dataset
+from miga_dataset.executors import ExecutorOptions
+from miga_dataset.generate import generate, parts_dir_for
+from miga_dataset.metadata import MigaMetadata
+from miga_dataset.schema import MigaFormatError
+from miga_dataset.scripts.generate import main as generate_main
+from miga_dataset.sources import SyntheticSource
+from miga_dataset.validate import validate_dataset
 
 TASKS, GRIPPERS = ["SyntheticLift", "SyntheticStack"], ["franka_hand", "ur10_suction_cup"]
 OPTIONS = {"image_size": IMAGE_SIZE, "render": True, "depth": False, "episode_length": [5, 8]}
@@ -314,8 +314,8 @@ _RAY_GENERATE = """
 import json, sys
 sys.path.insert(0, {here!r})
 from miga_testlib import synthetic_plan
-from lerobot_gvla.miga.executors import ExecutorOptions
-from lerobot_gvla.miga.generate import generate
+from miga_dataset.executors import ExecutorOptions
+from miga_dataset.generate import generate
 plan = synthetic_plan("test/exec", **{{**json.loads({plan!r}), "num_shards": 3}})
 opts = ExecutorOptions(executor="ray", num_workers=2, mem_per_cpu_gb=0.5)
 s = generate(plan, {root!r}, executor=opts, progress=False)

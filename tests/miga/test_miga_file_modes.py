@@ -16,14 +16,14 @@ import pyarrow.parquet as pq
 import pytest
 from miga_testlib import make_plain_dataset, synthetic_plan
 
-from lerobot_gvla.miga.atomic import (
+from miga_dataset.atomic import (
     atomic_output,
     atomic_write_text,
     current_umask,
     follow_umask,
     follow_umask_tree,
 )
-from lerobot_gvla.miga.episodes import episode_files
+from miga_dataset.episodes import episode_files
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "policy"))  # gvla_helpers: a tiny policy
 
@@ -88,7 +88,7 @@ def test_atomic_writes_follow_the_umask_and_keep_the_old_file_on_error(tmp_path,
 
 
 def test_generated_dataset_files_follow_umask_022(tmp_path, umask):
-    from lerobot_gvla.miga.generate import generate
+    from miga_dataset.generate import generate
 
     umask(0o022)
     root = tmp_path / "ds"
@@ -107,7 +107,7 @@ def test_generated_dataset_files_follow_umask_022(tmp_path, umask):
 
 
 def test_repaired_files_follow_umask_002(synth_dataset, synth_copy, umask):
-    from lerobot_gvla.miga.repair import repair_dataset
+    from miga_dataset.repair import repair_dataset
 
     reference, _ = synth_dataset
     # what a LeRobot tool leaves: meta/miga.json dropped, a MiGA episode column gone
@@ -126,7 +126,7 @@ def test_repaired_files_follow_umask_002(synth_dataset, synth_copy, umask):
 
 
 def test_tagged_dataset_files_follow_umask_022(tmp_path, umask):
-    from lerobot_gvla.miga.scripts.tag import main as tag_main
+    from miga_dataset.scripts.tag import main as tag_main
 
     umask(0o022)
     plain = make_plain_dataset(tmp_path / "plain", "me/plain")

@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 from miga_testlib import IMAGE_SIZE, leftovers, synthetic_plan
 
-from lerobot_gvla.miga.generate import failure_flags, generate, make_parts, parts_dir_for, resolve_cells
-from lerobot_gvla.miga.metadata import MigaMetadata
-from lerobot_gvla.miga.schema import MigaFormatError
-from lerobot_gvla.miga.scripts.generate import main as generate_main
-from lerobot_gvla.miga.scripts.merge import main as merge_main
-from lerobot_gvla.miga.sources import Cell, episode_seed, make_source
-from lerobot_gvla.miga.validate import validate_dataset
+from miga_dataset.generate import failure_flags, generate, make_parts, parts_dir_for, resolve_cells
+from miga_dataset.metadata import MigaMetadata
+from miga_dataset.schema import MigaFormatError
+from miga_dataset.scripts.generate import main as generate_main
+from miga_dataset.scripts.merge import main as merge_main
+from miga_dataset.sources import Cell, episode_seed, make_source
+from miga_dataset.validate import validate_dataset
 
 GEN_ARGS = [
     "--repo_id",
@@ -73,7 +73,7 @@ def test_kill_midway_then_resume(tmp_path):
         [
             sys.executable,
             "-m",
-            "lerobot_gvla.miga.scripts.generate",
+            "miga_dataset.scripts.generate",
             *GEN_ARGS,
             "--root",
             str(root),
@@ -263,7 +263,7 @@ def test_unsupported_cells_are_skipped(tmp_path):
 
 def test_removed_scripted_source_is_a_clear_error(capsys):
     """The scripted stand-in is gone: asking for it names the valid sources (API and CLI)."""
-    from lerobot_gvla.miga.scripts.generate import main
+    from miga_dataset.scripts.generate import main
 
     with pytest.raises(MigaFormatError, match=r"unknown --source 'scripted'; valid: expert, synthetic"):
         make_source("scripted")

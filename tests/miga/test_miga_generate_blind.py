@@ -14,8 +14,8 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from lerobot_gvla.miga.scripts.generate import main as generate_main
-from lerobot_gvla.miga.scripts.merge import main as merge_main
+from miga_dataset.scripts.generate import main as generate_main
+from miga_dataset.scripts.merge import main as merge_main
 
 
 def _generate(root, *extra: str) -> int:

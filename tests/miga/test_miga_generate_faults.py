@@ -15,15 +15,15 @@ from pathlib import Path
 import pytest
 from miga_testlib import IMAGE_SIZE
 
-from lerobot_gvla.miga.executors import task_log_path
-from lerobot_gvla.miga.generate import parts_dir_for
-from lerobot_gvla.miga.metadata import MigaMetadata
-from lerobot_gvla.miga.runlock import generation_lock, lock_path_for
-from lerobot_gvla.miga.schema import MigaFormatError
-from lerobot_gvla.miga.scripts.generate import main as generate_main
-from lerobot_gvla.miga.sources import Cell, episode_seed
-from lerobot_gvla.miga.validate import validate_dataset
-from lerobot_gvla.miga.writer import MigaDatasetWriter
+from miga_dataset.executors import task_log_path
+from miga_dataset.generate import parts_dir_for
+from miga_dataset.metadata import MigaMetadata
+from miga_dataset.runlock import generation_lock, lock_path_for
+from miga_dataset.schema import MigaFormatError
+from miga_dataset.scripts.generate import main as generate_main
+from miga_dataset.sources import Cell, episode_seed
+from miga_dataset.validate import validate_dataset
+from miga_dataset.writer import MigaDatasetWriter
 
 # 2 cells x 2 episodes in parts of 1: 4 shards
 GEN = ["--repo_id", "test/faults", "--source", "synthetic", "--tasks", "[SyntheticLift]"]
@@ -99,7 +99,7 @@ def test_corrected_command_runs_after_a_refused_one(tmp_path, capsys):
 # --- 2. one run per root --------------------------------------------------------------------------
 _HOLD = """
 import sys, time
-from lerobot_gvla.miga.runlock import generation_lock
+from miga_dataset.runlock import generation_lock
 with generation_lock(sys.argv[1]):
     print("locked", flush=True)
     time.sleep(120)
@@ -130,7 +130,7 @@ def test_second_run_on_a_root_is_refused_and_a_killed_holder_does_not_block(tmp_
 
 _HOLD_AND_FORK = """
 import os, sys, time
-from lerobot_gvla.miga.runlock import generation_lock
+from miga_dataset.runlock import generation_lock
 with generation_lock(sys.argv[1]):
     child = os.fork()  # as datatrove's manager process is started
     if child == 0:
@@ -203,7 +203,7 @@ def test_kill_9_of_the_driver_ends_its_workers_then_the_rerun_has_each_episode_o
     root = tmp_path / "ds"
     parts = parts_dir_for(root)
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "MIGA_GENERATE_TEST_DELAY_S": "0.2"}
-    cmd = [sys.executable, "-m", "lerobot_gvla.miga.scripts.generate", *GEN, "--root", str(root)]
+    cmd = [sys.executable, "-m", "miga_dataset.scripts.generate", *GEN, "--root", str(root)]
     driver = subprocess.Popen(
         [*cmd, "--num_workers", "2"],
         env=env,

@@ -9,9 +9,9 @@ import time
 import pytest
 from miga_testlib import synthetic_plan
 
-from lerobot_gvla.miga.executors import PROGRESS_INTERVAL_ENV, ProgressMonitor, progress_interval
-from lerobot_gvla.miga.generate import generate, write_progress
-from lerobot_gvla.miga.schema import MigaFormatError
+from miga_dataset.executors import PROGRESS_INTERVAL_ENV, ProgressMonitor, progress_interval
+from miga_dataset.generate import generate, write_progress
+from miga_dataset.schema import MigaFormatError
 
 LINE = re.compile(r"^miga-generate: (\d+)/(\d+) episodes \(\d+ %\)(.*)$")
 

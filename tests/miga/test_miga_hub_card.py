@@ -24,11 +24,11 @@ from huggingface_hub import HfApi
 from huggingface_hub.errors import RevisionNotFoundError
 from miga_testlib import make_plain_dataset
 
-from lerobot_gvla.miga.hub import pull_dataset
-from lerobot_gvla.miga.scripts.hub import main as hub_main
-from lerobot_gvla.miga.scripts.info import main as info_main
-from lerobot_gvla.miga.tagger import tag_dataset
-from lerobot_gvla.miga.validate import validate_dataset
+from miga_dataset.hub import pull_dataset
+from miga_dataset.scripts.hub import main as hub_main
+from miga_dataset.scripts.info import main as info_main
+from miga_dataset.tagger import tag_dataset
+from miga_dataset.validate import validate_dataset
 
 REPO = "someone/miga_synth"
 

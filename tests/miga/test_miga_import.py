@@ -12,12 +12,12 @@ import pyarrow.parquet as pq
 import pytest
 from miga_testlib import IMAGE_SIZE, leftovers
 
-from lerobot_gvla.miga import importer
-from lerobot_gvla.miga.importer import import_published
-from lerobot_gvla.miga.metadata import MigaMetadata
-from lerobot_gvla.miga.schema import GRIPPER_KEYS, MigaFormatError
-from lerobot_gvla.miga.scripts.import_published import main as import_main
-from lerobot_gvla.miga.validate import validate_dataset
+from miga_dataset import importer
+from miga_dataset.importer import import_published
+from miga_dataset.metadata import MigaMetadata
+from miga_dataset.schema import GRIPPER_KEYS, MigaFormatError
+from miga_dataset.scripts.import_published import main as import_main
+from miga_dataset.validate import validate_dataset
 from miga_taxonomy import default_taxonomy, feature_vocabulary
 
 GRIPPER_MAP = {

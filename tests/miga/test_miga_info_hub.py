@@ -9,11 +9,11 @@ import sys
 import pytest
 from miga_testlib import leftovers
 
-from lerobot_gvla.miga.hub import is_local_target, pull_dataset, push_dataset, resolve_root
-from lerobot_gvla.miga.schema import MigaFormatError
-from lerobot_gvla.miga.scripts.hub import main as hub_main
-from lerobot_gvla.miga.scripts.info import main as info_main
-from lerobot_gvla.miga.validate import validate_dataset
+from miga_dataset.hub import is_local_target, pull_dataset, push_dataset, resolve_root
+from miga_dataset.schema import MigaFormatError
+from miga_dataset.scripts.hub import main as hub_main
+from miga_dataset.scripts.info import main as info_main
+from miga_dataset.validate import validate_dataset
 
 
 def test_info_table(synth_dataset, capsys):
@@ -62,10 +62,10 @@ def test_missing_dataset_error_is_clear(tmp_path, monkeypatch, capsys):
 def test_format_never_imports_mujoco():
     code = (
         "import sys\n"
-        "import lerobot_gvla.miga, lerobot_gvla.miga.writer, lerobot_gvla.miga.validate, lerobot_gvla.miga.tagger\n"
-        "import lerobot_gvla.miga.importer, lerobot_gvla.miga.aggregate, lerobot_gvla.miga.generate\n"
-        "import lerobot_gvla.miga.viewer, lerobot_gvla.miga.hub, lerobot_gvla.miga.info, lerobot_gvla.miga.sources\n"
-        "from lerobot_gvla.miga.scripts import generate, validate, info, import_published, tag, view, merge, hub\n"
+        "import miga_dataset, miga_dataset.writer, miga_dataset.validate, miga_dataset.tagger\n"
+        "import miga_dataset.importer, miga_dataset.aggregate, miga_dataset.generate\n"
+        "import miga_dataset.viewer, miga_dataset.hub, miga_dataset.info, miga_dataset.sources\n"
+        "from miga_dataset.scripts import generate, validate, info, import_published, tag, view, merge, hub\n"
         "bad = [m for m in ('mujoco', 'miga_envs', 'lerobot_gvla.modeling_gvla', 'lerobot_gvla.configuration_gvla')"
         " if m in sys.modules]\n"
         "assert not bad, bad\n"

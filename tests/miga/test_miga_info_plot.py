@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from lerobot_gvla.miga.info import composition_figure, plot_composition
+from miga_dataset.info import composition_figure, plot_composition
 from plot_testlib import clipped_texts, overlapping_texts, texts
 
 
 def _composition(tasks: list[str], grippers: dict[str, tuple[str, int, int]]) -> dict:
-    """A composition as :func:`lerobot_gvla.miga.info.composition` returns it: each gripper's
+    """A composition as :func:`miga_dataset.info.composition` returns it: each gripper's
     ``(type, episodes, failures)``, its episodes spread evenly over ``tasks``."""
     per = {g: {"type": t, "episodes": n, "failures": f} for g, (t, n, f) in grippers.items()}
     cells = {(g, t): n // len(tasks) for g, (_, n, _) in grippers.items() for t in tasks}

@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 from miga_testlib import IMAGE_SIZE
 
-from lerobot_gvla.miga.aggregate import aggregate_miga
-from lerobot_gvla.miga.metadata import MigaMetadata, read_miga_info
-from lerobot_gvla.miga.schema import LayoutMismatchError
-from lerobot_gvla.miga.validate import validate_dataset
+from miga_dataset.aggregate import aggregate_miga
+from miga_dataset.metadata import MigaMetadata, read_miga_info
+from miga_dataset.schema import LayoutMismatchError
+from miga_dataset.validate import validate_dataset
 
 REPO = "test/so101_joint_state"
 SO101 = (
@@ -34,7 +34,7 @@ SO101 = (
 @pytest.fixture(scope="module")
 def joint_sim(tmp_path_factory) -> Path:
     """Two state-only SO-101 Minimal episodes in the joint_pos layout, through the console script."""
-    from lerobot_gvla.miga.scripts.generate import main
+    from miga_dataset.scripts.generate import main
 
     root = tmp_path_factory.mktemp("joint") / "ds"
     args = [
@@ -65,7 +65,7 @@ def _frames(root: Path, episode: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_generate_records_the_env_joint_pos_layout(joint_sim, capsys):
-    from lerobot_gvla.miga.scripts.info import main as info_main
+    from miga_dataset.scripts.info import main as info_main
     from miga_envs.env import MigaEnv
 
     env = MigaEnv(
@@ -111,7 +111,7 @@ def test_joint_pos_actions_replay_the_episode_in_a_joint_pos_env(joint_sim):
 
 
 def test_default_layout_is_the_eef_one(synth_dataset):
-    from lerobot_gvla.miga.schema import ACTION_NAMES, STATE_NAMES, miga_features
+    from miga_dataset.schema import ACTION_NAMES, STATE_NAMES, miga_features
 
     root, plan = synth_dataset
     assert "action_layout" not in plan.source_options
@@ -125,7 +125,7 @@ def test_default_layout_is_the_eef_one(synth_dataset):
 
 
 def test_layout_flag_errors(tmp_path, capsys):
-    from lerobot_gvla.miga.scripts.generate import main
+    from miga_dataset.scripts.generate import main
 
     base = [
         "--repo_id=t/x",
@@ -210,7 +210,7 @@ def _so101_recording(root: Path, repo_id: str, fps: int = 30) -> Path:
 
 
 def test_tagged_lerobot_recording_is_joint_pos(tmp_path):
-    from lerobot_gvla.miga import tagger
+    from miga_dataset import tagger
 
     rec = _so101_recording(tmp_path / "rec", "me/so101_rec")
     tagger.tag_dataset(rec, platform="so101", gripper="so101_jaw")
@@ -220,8 +220,8 @@ def test_tagged_lerobot_recording_is_joint_pos(tmp_path):
 
 
 def test_merge_refuses_different_layouts_before_any_work(joint_sim, synth_dataset, tmp_path, capsys):
-    from lerobot_gvla.miga import tagger
-    from lerobot_gvla.miga.scripts.merge import main as merge_main
+    from miga_dataset import tagger
+    from miga_dataset.scripts.merge import main as merge_main
 
     eef, _ = synth_dataset
     out = tmp_path / "merged"
@@ -262,7 +262,7 @@ def test_merge_refuses_different_layouts_before_any_work(joint_sim, synth_datase
 def test_dataset_writer_and_policy_classify_a_layout_alike(feature, state, action):
     """``meta/miga.json`` (writer, tagger) and a checkpoint's ``trained_layout`` use one rule per feature."""
     from lerobot_gvla.layouts import features_layout
-    from lerobot_gvla.miga.schema import features_layouts
+    from miga_dataset.schema import features_layouts
 
     features = {"observation.state": feature, "action": feature}
     assert features_layouts(features) == (state, action)
@@ -272,7 +272,7 @@ def test_dataset_writer_and_policy_classify_a_layout_alike(feature, state, actio
 
 def test_eef_layouts_are_named_alike_on_both_sides():
     from lerobot_gvla.layouts import features_layout
-    from lerobot_gvla.miga.schema import ACTION_LAYOUT, STATE_LAYOUT, features_layouts
+    from miga_dataset.schema import ACTION_LAYOUT, STATE_LAYOUT, features_layouts
 
     features = {
         "observation.state": {"dtype": "float32", "shape": (8,), "names": None},  # unnamed, as older tags

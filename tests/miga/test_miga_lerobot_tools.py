@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 from miga_testlib import tree_digest
 
-from lerobot_gvla.miga import repair as repair_mod
-from lerobot_gvla.miga.aggregate import remap_indices
-from lerobot_gvla.miga.metadata import MigaMetadata, read_miga_info
-from lerobot_gvla.miga.repair import repair_dataset
-from lerobot_gvla.miga.schema import GRIPPER_KEYS, GRIPPER_LEVELS, SUBSTEP_KEY, MigaFormatError
-from lerobot_gvla.miga.scripts.repair import main as repair_main
-from lerobot_gvla.miga.validate import validate_dataset
+from miga_dataset import repair as repair_mod
+from miga_dataset.aggregate import remap_indices
+from miga_dataset.metadata import MigaMetadata, read_miga_info
+from miga_dataset.repair import repair_dataset
+from miga_dataset.schema import GRIPPER_KEYS, GRIPPER_LEVELS, SUBSTEP_KEY, MigaFormatError
+from miga_dataset.scripts.repair import main as repair_main
+from miga_dataset.validate import validate_dataset
 from miga_taxonomy import feature_vocabulary, vocabulary_names
 
 LOST = ["task_name", "category", "strategy", "success", "failure_mode", "origin", "seed"]

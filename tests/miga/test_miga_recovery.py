@@ -12,15 +12,15 @@ from pathlib import Path
 import pytest
 from miga_testlib import leftovers, make_plain_dataset, tree_digest
 
-from lerobot_gvla.miga import swap, tagger
-from lerobot_gvla.miga.generate import parts_dir_for
-from lerobot_gvla.miga.metadata import MigaMetadata
-from lerobot_gvla.miga.scripts.generate import main as generate_main
-from lerobot_gvla.miga.scripts.merge import main as merge_main
-from lerobot_gvla.miga.scripts.tag import main as tag_main
-from lerobot_gvla.miga.scripts.validate import main as validate_main
-from lerobot_gvla.miga.validate import validate_dataset
-from lerobot_gvla.miga.writer import staging_path
+from miga_dataset import swap, tagger
+from miga_dataset.generate import parts_dir_for
+from miga_dataset.metadata import MigaMetadata
+from miga_dataset.scripts.generate import main as generate_main
+from miga_dataset.scripts.merge import main as merge_main
+from miga_dataset.scripts.tag import main as tag_main
+from miga_dataset.scripts.validate import main as validate_main
+from miga_dataset.validate import validate_dataset
+from miga_dataset.writer import staging_path
 
 #: every step of the swap, in order, as :func:`swap.swap_steps` names them
 SWAP_STEPS = ["backup ready", "parked meta", "swapped meta", "parked data", "swapped data", "staging removed"]
@@ -155,7 +155,7 @@ def test_unknown_codec_is_rejected_before_work(tmp_path, capsys):
 
 
 def test_generation_plan_is_not_left_by_an_early_error(tmp_path, capsys, monkeypatch):
-    from lerobot_gvla.miga import generate as gen
+    from miga_dataset import generate as gen
 
     def bad_layout(source, cells):
         raise gen.MigaFormatError("tasks A and B differ in fps")

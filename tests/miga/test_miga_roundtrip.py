@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from miga_testlib import IMAGE_SIZE
 
-from lerobot_gvla.miga.metadata import MigaMetadata
-from lerobot_gvla.miga.schema import GRIPPER_KEYS, SUBSTEP_KEY, depth_key, rgb_key
-from lerobot_gvla.miga.sources import Cell, EpisodeSpec, make_source
-from lerobot_gvla.miga.validate import validate_dataset
+from miga_dataset.metadata import MigaMetadata
+from miga_dataset.schema import GRIPPER_KEYS, SUBSTEP_KEY, depth_key, rgb_key
+from miga_dataset.sources import Cell, EpisodeSpec, make_source
+from miga_dataset.validate import validate_dataset
 from miga_taxonomy import default_taxonomy, feature_vocabulary, vocabulary_names
 
 
@@ -121,7 +121,7 @@ def sim_dataset(tmp_path_factory):
     envs = pytest.importorskip("miga_envs")
     if not any(t["name"] == "Minimal" for t in envs.list_tasks()):
         pytest.skip("miga/Minimal-v0 is not registered")
-    from lerobot_gvla.miga.generate import GenerationPlan, generate
+    from miga_dataset.generate import GenerationPlan, generate
 
     root = tmp_path_factory.mktemp("sim") / "ds"
     plan = GenerationPlan(
@@ -181,7 +181,7 @@ def test_lerobot_dataset_viz_and_miga_view(synth_dataset, tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     assert list((tmp_path / "viz").glob("*.rrd"))
 
-    from lerobot_gvla.miga.scripts.view import main
+    from miga_dataset.scripts.view import main
 
     out = tmp_path / "ep.rrd"
     assert (
@@ -204,7 +204,7 @@ def expert_dataset(tmp_path_factory):
         pytest.skip("miga_envs has no experts yet")
     if not any(t["name"] == "FlatCase" for t in envs.list_tasks()):
         pytest.skip("miga/FlatCase-v0 is not registered")
-    from lerobot_gvla.miga.generate import GenerationPlan, generate
+    from miga_dataset.generate import GenerationPlan, generate
 
     root = tmp_path_factory.mktemp("expert") / "ds"
     plan = GenerationPlan(

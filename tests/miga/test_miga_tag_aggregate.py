@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 from miga_testlib import leftovers, make_plain_dataset, synthetic_plan, tree_digest
 
-from lerobot_gvla.miga import tagger
-from lerobot_gvla.miga.aggregate import aggregate_miga
-from lerobot_gvla.miga.metadata import MigaMetadata, read_miga_info
-from lerobot_gvla.miga.repair import repair_dataset
-from lerobot_gvla.miga.schema import GRIPPER_KEYS, GRIPPER_LEVELS, SUBSTEP_KEY, MigaFormatError
-from lerobot_gvla.miga.scripts.merge import main as merge_main
-from lerobot_gvla.miga.scripts.tag import main as tag_main
-from lerobot_gvla.miga.validate import validate_dataset
+from miga_dataset import tagger
+from miga_dataset.aggregate import aggregate_miga
+from miga_dataset.metadata import MigaMetadata, read_miga_info
+from miga_dataset.repair import repair_dataset
+from miga_dataset.schema import GRIPPER_KEYS, GRIPPER_LEVELS, SUBSTEP_KEY, MigaFormatError
+from miga_dataset.scripts.merge import main as merge_main
+from miga_dataset.scripts.tag import main as tag_main
+from miga_dataset.validate import validate_dataset
 from miga_taxonomy import default_taxonomy, feature_vocabulary
 
 
@@ -159,7 +159,7 @@ def test_datasets_with_user_grippers_merge_by_name(tmp_path, monkeypatch):
     check refuses them; miga-merge reconciles them by name, moving indices where needed."""
     from lerobot.datasets.aggregate import aggregate_datasets
 
-    from lerobot_gvla.miga.generate import generate
+    from miga_dataset.generate import generate
 
     roots = {}
     for name in ("gripper_a", "gripper_b"):

@@ -13,14 +13,14 @@ import numpy as np
 import pytest
 from miga_testlib import leftovers, make_plain_dataset, tree_digest
 
-from lerobot_gvla.miga import tagger
-from lerobot_gvla.miga.episodes import read_episode_table, read_frame_columns
-from lerobot_gvla.miga.metadata import read_miga_info
-from lerobot_gvla.miga.schema import EPISODE_COLUMNS, GRIPPER_KEYS, STATE_NAMES, features_layouts
-from lerobot_gvla.miga.scripts.import_published import main as import_main
-from lerobot_gvla.miga.scripts.merge import main as merge_main
-from lerobot_gvla.miga.scripts.tag import main as tag_main
-from lerobot_gvla.miga.validate import validate_dataset
+from miga_dataset import tagger
+from miga_dataset.episodes import read_episode_table, read_frame_columns
+from miga_dataset.metadata import read_miga_info
+from miga_dataset.schema import EPISODE_COLUMNS, GRIPPER_KEYS, STATE_NAMES, features_layouts
+from miga_dataset.scripts.import_published import main as import_main
+from miga_dataset.scripts.merge import main as merge_main
+from miga_dataset.scripts.tag import main as tag_main
+from miga_dataset.validate import validate_dataset
 from miga_taxonomy import default_taxonomy
 
 NO_SPACE = os.strerror(errno.ENOSPC)

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from cli_testlib import TINY_GVLA_ARGS, run_console_script
-from lerobot_gvla.miga.repair import repair_dataset
+from miga_dataset.repair import repair_dataset
 
 SOURCE = "test/miga_synth"
 EDITED = "test/miga_cut"

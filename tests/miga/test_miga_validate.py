@@ -12,9 +12,9 @@ import pyarrow.parquet as pq
 import pytest
 from miga_testlib import make_plain_dataset
 
-from lerobot_gvla.miga.schema import GRIPPER_KEYS, SUBSTEP_KEY
-from lerobot_gvla.miga.scripts.validate import main as validate_main
-from lerobot_gvla.miga.validate import validate_dataset
+from miga_dataset.schema import GRIPPER_KEYS, SUBSTEP_KEY
+from miga_dataset.scripts.validate import main as validate_main
+from miga_dataset.validate import validate_dataset
 
 
 def _edit_json(path: Path, fn: Callable[[dict], None]) -> None:

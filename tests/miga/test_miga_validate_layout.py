@@ -13,8 +13,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from lerobot_gvla.miga.scripts.validate import main as validate_main
-from lerobot_gvla.miga.validate import validate_dataset
+from miga_dataset.scripts.validate import main as validate_main
+from miga_dataset.validate import validate_dataset
 
 DATA = "data/chunk-000/file-000.parquet"
 

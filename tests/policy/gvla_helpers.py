@@ -211,7 +211,7 @@ def _add_episode_columns(root: Path, columns: dict[str, list[str]]) -> None:
 
 
 def _write_miga_json(root: Path, vocab: dict, instance_types: dict[str, str]) -> None:
-    from lerobot_gvla.miga.metadata import MigaInfo, write_miga_info
+    from miga_dataset.metadata import MigaInfo, write_miga_info
 
     tax = default_taxonomy()
     info = MigaInfo(vocabulary={k: list(v) for k, v in vocab.items()})

@@ -125,8 +125,8 @@ def test_flat_tasks_refuse_the_one_fixed_jaw_jaws_where_they_were_measured_to_fa
 
 
 def test_the_dataset_planner_skips_a_refused_cell_and_records_why():
-    from lerobot_gvla.miga.generate import GenerationPlan, resolve_cells
-    from lerobot_gvla.miga.sources import make_source
+    from miga_dataset.generate import GenerationPlan, resolve_cells
+    from miga_dataset.sources import make_source
 
     plan = GenerationPlan(
         repo_id="me/x", tasks=["FlatCan"], platforms=["franka_panda", "so101"], grippers=["so101_jaw"]

@@ -48,7 +48,7 @@ def _free_port() -> int:
 
 def _dataset(root: Path) -> Path:
     """A generated MiGA dataset: 3 grippers (two types), 2 episodes each."""
-    from lerobot_gvla.miga.generate import GenerationPlan, generate
+    from miga_dataset.generate import GenerationPlan, generate
 
     plan = GenerationPlan(
         repo_id=REPO_ID,

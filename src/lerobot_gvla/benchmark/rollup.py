@@ -19,7 +19,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from lerobot_gvla.miga.atomic import atomic_write_text
+from miga_dataset.atomic import atomic_write_text
 
 from .protocol import CATEGORY_COLUMNS, PROTOCOL_NAME, BenchmarkError, parse_cell_name
 

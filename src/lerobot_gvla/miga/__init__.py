@@ -1,53 +1,54 @@
-"""The MiGA dataset format on LeRobotDataset v3 (docs/dataset_format.md).
-
-A MiGA dataset loads with plain ``LeRobotDataset(repo_id, root=...)``; this package adds typed
-access to its metadata and the tools that write, check and convert it:
-
-* :class:`MigaMetadata` / :class:`MigaInfo` / :class:`MigaEpisode`: format version, vocabularies,
-  gripper descriptors, per-episode gripper / strategy / success, sub-step descriptions;
-* :class:`MigaDatasetWriter` (LeRobot's writer + MiGA metadata, committed atomically);
-* :func:`aggregate_miga` (LeRobot's aggregation, vocabularies merged by name);
-* :func:`validate_dataset`, :func:`import_published`, :func:`tag_dataset`, :func:`view_episode`,
-  :func:`push_dataset` / :func:`pull_dataset`, :func:`generate`.
-
-It never imports MuJoCo: only ``sources.ExpertSource`` touches ``miga_envs``, lazily.
+"""Deprecated import path of the MiGA dataset format, which is now the top-level package
+:mod:`miga_dataset`. Kept for one release: ``import lerobot_gvla.miga.schema`` (any submodule)
+gives the very module object ``miga_dataset.schema`` (so classes and exceptions compare equal
+across the two paths) and warns once with a :class:`DeprecationWarning`.
 """
 
 from __future__ import annotations
 
-from typing import Any
+import importlib
+import importlib.abc
+import importlib.util
+import sys
+import warnings
 
-from lerobot_gvla.miga.metadata import MigaEpisode, MigaInfo, MigaMetadata, read_miga_info, write_miga_info
-from lerobot_gvla.miga.schema import FORMAT_VERSION, MigaFormatError
+import miga_dataset
 
-_LAZY = {
-    "MigaDatasetWriter": "lerobot_gvla.miga.writer",
-    "aggregate_miga": "lerobot_gvla.miga.aggregate",
-    "validate_dataset": "lerobot_gvla.miga.validate",
-    "import_published": "lerobot_gvla.miga.importer",
-    "tag_dataset": "lerobot_gvla.miga.tagger",
-    "view_episode": "lerobot_gvla.miga.viewer",
-    "push_dataset": "lerobot_gvla.miga.hub",
-    "pull_dataset": "lerobot_gvla.miga.hub",
-    "generate": "lerobot_gvla.miga.generate",
-    "GenerationPlan": "lerobot_gvla.miga.generate",
-}
+_OLD = __name__  # "lerobot_gvla.miga"
+_NEW = "miga_dataset"
 
-__all__ = [
-    "FORMAT_VERSION",
-    "MigaEpisode",
-    "MigaFormatError",
-    "MigaInfo",
-    "MigaMetadata",
-    "read_miga_info",
-    "write_miga_info",
-    *_LAZY,
-]
+warnings.warn(
+    f"{_OLD} has moved to {_NEW}: import {_NEW} instead (the old path goes in the next release)",
+    DeprecationWarning,
+    stacklevel=2,
+)
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        import importlib
+class _MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """Resolves ``lerobot_gvla.miga.<sub>`` to the already-importable ``miga_dataset.<sub>``."""
 
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'lerobot_gvla.miga' has no attribute {name!r}")
+    def find_spec(self, fullname, path=None, target=None):
+        if not fullname.startswith(f"{_OLD}."):
+            return None
+        new = _NEW + fullname[len(_OLD) :]
+        if importlib.util.find_spec(new) is None:
+            return None
+        return importlib.util.spec_from_loader(fullname, self, is_package=False)
+
+    def create_module(self, spec):
+        # the new module itself, not a second copy loaded under the old name
+        return importlib.import_module(_NEW + spec.name[len(_OLD) :])
+
+    def exec_module(self, module) -> None:  # already executed under its new name
+        return None
+
+
+if not any(isinstance(finder, _MovedModules) for finder in sys.meta_path):
+    sys.meta_path.insert(0, _MovedModules())
+
+# the old package's attributes are the new package's
+__all__ = list(getattr(miga_dataset, "__all__", ()))
+
+
+def __getattr__(name: str):
+    return getattr(miga_dataset, name)

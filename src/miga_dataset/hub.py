@@ -15,10 +15,10 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from lerobot_gvla.miga.info import composition, gripper_task_rows
-from lerobot_gvla.miga.schema import MigaFormatError
-from lerobot_gvla.miga.swap import IN_PLACE_UPDATES, recover_all
-from lerobot_gvla.miga.writer import clean_stale_staging, ensure_writable_parent, staging_path
+from miga_dataset.info import composition, gripper_task_rows
+from miga_dataset.schema import MigaFormatError
+from miga_dataset.swap import IN_PLACE_UPDATES, recover_all
+from miga_dataset.writer import clean_stale_staging, ensure_writable_parent, staging_path
 
 _IGNORE = ("images", *(name for update in IN_PLACE_UPDATES for name in update[:2]))
 
@@ -176,7 +176,7 @@ def push_dataset(
     if not (root / "meta" / "info.json").is_file():
         raise MigaFormatError(f"--root {root} is not a LeRobotDataset (meta/info.json missing)")
     if not force:
-        from lerobot_gvla.miga.validate import validate_dataset
+        from miga_dataset.validate import validate_dataset
 
         problems = validate_dataset(root)
         if problems:

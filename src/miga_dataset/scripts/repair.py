@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from lerobot_gvla.miga.scripts._common import run
+from miga_dataset.scripts._common import run
 
 
 @dataclass
@@ -30,9 +30,9 @@ class RepairConfig:
 
 
 def _body(cfg: RepairConfig) -> int:
-    from lerobot_gvla.miga.hub import resolve_root
-    from lerobot_gvla.miga.repair import repair_dataset
-    from lerobot_gvla.miga.validate import validate_dataset
+    from miga_dataset.hub import resolve_root
+    from miga_dataset.repair import repair_dataset
+    from miga_dataset.validate import validate_dataset
 
     root = resolve_root(cfg.repo_id, cfg.root)
     report = repair_dataset(root, reference=cfg.reference)

@@ -2,12 +2,12 @@
 
 The plan (tasks x platforms x grippers x episodes) is cut into *parts*, runs of consecutive
 episodes of one cell (task, platform, gripper), and the parts into *shards*: contiguous runs of
-parts, each one task of a datatrove executor (:mod:`lerobot_gvla.miga.executors`: local worker
+parts, each one task of a datatrove executor (:mod:`miga_dataset.executors`: local worker
 processes, a Slurm job array or a Ray cluster). A shard task writes its episodes as one
 independent MiGA dataset in ``<root>.miga-parts/shards/shard-NNNNN`` (staged in ``...tmp`` and
 renamed when complete); datatrove records the task as complete in ``<root>.miga-parts/logs``.
 A final stage merges the shards in plan order into ``<root>`` through LeRobot's aggregation
-(:func:`lerobot_gvla.miga.aggregate.aggregate_miga`), validates the result and removes the
+(:func:`miga_dataset.aggregate.aggregate_miga`), validates the result and removes the
 work folder.
 
 * Interrupted, a re-run with the same flags skips every shard datatrove recorded as complete,
@@ -15,7 +15,7 @@ work folder.
 * Every flag is checked (:func:`check_plan`) before anything is written: a refused command leaves
   nothing behind that would refuse the corrected one.
 * One run at a time per ``root``: the driver holds a lock on ``<root>.miga-parts.lock``
-  (:mod:`lerobot_gvla.miga.runlock`) while it runs; a second run is refused, naming the first.
+  (:mod:`miga_dataset.runlock`) while it runs; a second run is refused, naming the first.
 * ``shard_index`` restricts a run to one shard, written as an independent dataset into
   ``root`` (the manual recipe for schedulers datatrove does not drive); merge such shards with
   ``miga-merge``.
@@ -41,9 +41,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from lerobot_gvla.miga.metadata import MigaInfo, read_miga_info
-from lerobot_gvla.miga.schema import MigaFormatError
-from lerobot_gvla.miga.sources import (
+from miga_dataset.metadata import MigaInfo, read_miga_info
+from miga_dataset.schema import MigaFormatError
+from miga_dataset.sources import (
     Cell,
     EpisodeSpec,
     SourceLayout,
@@ -53,7 +53,7 @@ from lerobot_gvla.miga.sources import (
 from miga_taxonomy import TaxonomyError, default_taxonomy
 
 if TYPE_CHECKING:
-    from lerobot_gvla.miga.executors import ExecutorOptions
+    from miga_dataset.executors import ExecutorOptions
 
 logger = logging.getLogger(__name__)
 
@@ -179,7 +179,7 @@ def check_source_options(source: str, options: dict[str, Any]) -> None:
     """Refuse options ``source`` does not take and unusable values, before anything is written."""
     import inspect
 
-    from lerobot_gvla.miga.sources import SOURCES, check_source
+    from miga_dataset.sources import SOURCES, check_source
 
     check_source(source)
     params = inspect.signature(SOURCES[source].__init__).parameters
@@ -226,7 +226,7 @@ def check_plan(plan: GenerationPlan) -> None:
             f"--shard_index must be in [0, --num_shards) = [0, {plan.num_shards}), got {plan.shard_index}"
             + (" (give --num_shards with --shard_index)" if plan.num_shards == 0 else "")
         )
-    from lerobot_gvla.miga.writer import resolve_vcodec
+    from miga_dataset.writer import resolve_vcodec
 
     opts = plan.source_options or {}
     rendered = opts.get("render", True) and opts.get("image_size") is not None
@@ -327,10 +327,10 @@ def progress_path(parts_dir: str | os.PathLike, index: int) -> Path:
 def write_progress(parts_dir: str | os.PathLike, index: int, done: int, planned: int) -> None:
     """Record that shard ``index`` has written ``done`` of its ``planned`` episodes.
 
-    A file per shard, replaced atomically: the driver (:mod:`lerobot_gvla.miga.executors`) sums
+    A file per shard, replaced atomically: the driver (:mod:`miga_dataset.executors`) sums
     them for its progress lines, whichever process or machine runs the shard (on a shared folder).
     """
-    from lerobot_gvla.miga.atomic import atomic_write_text
+    from miga_dataset.atomic import atomic_write_text
 
     path = progress_path(parts_dir, index)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -439,7 +439,7 @@ def write_shard(job: ShardJob, index: int) -> dict[str, Any]:
     Idempotent: a shard folder that is already complete (a task killed after writing it but before
     its completion was recorded) is kept as it is; an unfinished ``.tmp`` staging is discarded.
     """
-    from lerobot_gvla.miga.writer import MigaDatasetWriter
+    from miga_dataset.writer import MigaDatasetWriter
 
     plan = GenerationPlan(**job.plan)
     parts = job.shard(index)
@@ -548,7 +548,7 @@ def _write_episode(writer, source, plan: GenerationPlan, cell: Cell, k: int, inj
 
 
 def _categories():
-    from lerobot_gvla.miga.schema import TASK_CATEGORIES
+    from miga_dataset.schema import TASK_CATEGORIES
 
     return TASK_CATEGORIES
 
@@ -575,8 +575,8 @@ def finish(
     Unless ``keep_parts``, the shards, their results and completion records and the plan file are
     removed afterwards (only the executors' logs are left in the work folder).
     """
-    from lerobot_gvla.miga.aggregate import aggregate_miga
-    from lerobot_gvla.miga.validate import validate_dataset
+    from miga_dataset.aggregate import aggregate_miga
+    from miga_dataset.validate import validate_dataset
 
     root, parts_dir = Path(root), Path(job.parts_dir)
     if root.exists() and any(root.iterdir()):
@@ -642,15 +642,15 @@ def generate(
     as jobs and the summary says so (``status: submitted``); the other executors return when
     ``root`` is merged (and, with ``validate``, validated). ``progress``: episode progress on
     stderr while the shards run (episodes written / planned, rate, ETA; see
-    :class:`lerobot_gvla.miga.executors.ProgressMonitor`).
+    :class:`miga_dataset.executors.ProgressMonitor`).
 
     Every option is checked before anything is written. While another run on the same ``root`` is
-    going (its lock, :mod:`lerobot_gvla.miga.runlock`) this one is refused with a
+    going (its lock, :mod:`miga_dataset.runlock`) this one is refused with a
     :class:`MigaFormatError` that names that run's process.
     """
-    from lerobot_gvla.miga.executors import ExecutorOptions, progress_interval
-    from lerobot_gvla.miga.runlock import generation_lock
-    from lerobot_gvla.miga.writer import ensure_writable_parent
+    from miga_dataset.executors import ExecutorOptions, progress_interval
+    from miga_dataset.runlock import generation_lock
+    from miga_dataset.writer import ensure_writable_parent
 
     root = Path(root)
     opts = executor or ExecutorOptions(num_workers=num_workers, mp_start_method=mp_start_method)
@@ -699,7 +699,7 @@ def _generate_locked(
     progress: bool,
 ) -> dict[str, Any]:
     """:func:`generate` once the plan is checked and the root's lock is held."""
-    from lerobot_gvla.miga.executors import run_stages
+    from miga_dataset.executors import run_stages
 
     try:
         for cell_key, reason in plan.skipped.items():
@@ -718,7 +718,7 @@ def _generate_locked(
             logger.info("%s is already complete (plan %s): nothing to do", root, digest)
             return {"root": str(root), "status": "complete", "new_episodes": 0}
 
-        from lerobot_gvla.miga.writer import clean_stale_staging
+        from miga_dataset.writer import clean_stale_staging
 
         layout, env_dims = plan_layout(source, cells)  # env errors surface here, before any work
     finally:

@@ -50,9 +50,9 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from lerobot_gvla.miga.episodes import data_files, episode_files
-from lerobot_gvla.miga.metadata import dataset_vocabularies
-from lerobot_gvla.miga.schema import (
+from miga_dataset.episodes import data_files, episode_files
+from miga_dataset.metadata import dataset_vocabularies
+from miga_dataset.schema import (
     ACTION_DIM,
     ACTION_KEY,
     ACTION_LAYOUT,

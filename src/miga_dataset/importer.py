@@ -14,7 +14,7 @@ an optional ``"description"``: the gripper-specific text stored per episode in
 ``miga/gripper_description`` (default: the instance's taxonomy description). The LeRobot task
 of each episode stays the published instruction.
 Everything is checked before any frame is converted (keys, shapes, ids, names), and the output is
-written through :class:`~lerobot_gvla.miga.writer.MigaDatasetWriter`, so an error leaves nothing
+written through :class:`~miga_dataset.writer.MigaDatasetWriter`, so an error leaves nothing
 behind.
 """
 
@@ -33,7 +33,7 @@ import numpy as np
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from lerobot_gvla.miga.schema import (
+from miga_dataset.schema import (
     ACTION_DIM,
     STATE_DIM,
     TASK_CATEGORIES,
@@ -363,7 +363,7 @@ def import_published(
     """Convert the published layout at ``src_root`` into a MiGA dataset at ``root``."""
     from tqdm import tqdm
 
-    from lerobot_gvla.miga.writer import MigaDatasetWriter, ensure_writable_parent, resolve_vcodec
+    from miga_dataset.writer import MigaDatasetWriter, ensure_writable_parent, resolve_vcodec
 
     root = Path(root)
     taxonomy = taxonomy or default_taxonomy()

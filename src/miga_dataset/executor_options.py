@@ -3,7 +3,7 @@ refuse an unusable combination before any work.
 
 This module imports neither datatrove nor Ray (``ExecutorOptions.prepare`` imports Ray when it
 connects), so a command line can declare these flags (``miga-generate``'s config inherits them)
-without paying for the executors at ``--help`` time. :mod:`lerobot_gvla.miga.executors` runs them.
+without paying for the executors at ``--help`` time. :mod:`miga_dataset.executors` runs them.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import re
 import shutil
 from dataclasses import dataclass, field
 
-from lerobot_gvla.miga.schema import MigaFormatError
+from miga_dataset.schema import MigaFormatError
 
 EXECUTORS = ("local", "slurm", "ray")
 START_METHODS = ("spawn", "forkserver", "fork")

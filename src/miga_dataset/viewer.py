@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lerobot_gvla.miga.metadata import MigaMetadata
-from lerobot_gvla.miga.schema import ACTION_KEY, STATE_KEY, SUBSTEP_KEY, MigaFormatError, depth_key, rgb_key
-from lerobot_gvla.miga.writer import VIDEO_BACKEND
+from miga_dataset.metadata import MigaMetadata
+from miga_dataset.schema import ACTION_KEY, STATE_KEY, SUBSTEP_KEY, MigaFormatError, depth_key, rgb_key
+from miga_dataset.writer import VIDEO_BACKEND
 
 
 def _hwc_uint8(t) -> np.ndarray:

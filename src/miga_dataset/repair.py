@@ -32,21 +32,21 @@ from typing import Any
 
 import numpy as np
 
-from lerobot_gvla.miga.episodes import (
+from miga_dataset.episodes import (
     episode_files,
     read_episode_table,
     read_frame_columns,
     read_parquet_schema,
     write_episode_columns,
 )
-from lerobot_gvla.miga.metadata import (
+from miga_dataset.metadata import (
     MigaInfo,
     canonical_order,
     dataset_vocabularies,
     read_features,
     write_miga_info,
 )
-from lerobot_gvla.miga.schema import (
+from miga_dataset.schema import (
     ACTION_KEY,
     ENV_STATE_KEY,
     EPISODE_COLUMNS,
@@ -60,7 +60,7 @@ from lerobot_gvla.miga.schema import (
     MigaFormatError,
     identity_features,
 )
-from lerobot_gvla.miga.validate import RESTORABLE_FIELDS
+from miga_dataset.validate import RESTORABLE_FIELDS
 from miga_taxonomy import Taxonomy, default_taxonomy
 
 logger = logging.getLogger(__name__)
@@ -187,9 +187,9 @@ def repair_dataset(
     taxonomy: Taxonomy | None = None,
 ) -> RepairReport:
     """Rebuild ``meta/miga.json`` and the ``miga/*`` episode columns of the dataset at ``root``."""
-    from lerobot_gvla.miga.aggregate import remap_indices
-    from lerobot_gvla.miga.swap import mark_ready, recover_all, start_staging, swap_in
-    from lerobot_gvla.miga.tagger import layout_from_features
+    from miga_dataset.aggregate import remap_indices
+    from miga_dataset.swap import mark_ready, recover_all, start_staging, swap_in
+    from miga_dataset.tagger import layout_from_features
 
     root = Path(root)
     taxonomy = taxonomy or default_taxonomy()

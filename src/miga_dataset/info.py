@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from lerobot_gvla.miga.episodes import read_episode_table, read_frame_columns
-from lerobot_gvla.miga.metadata import read_miga_info
-from lerobot_gvla.miga.schema import ACTION_KEY, EPISODE_COLUMNS, STATE_KEY, SUBSTEP_KEY, describe_layout
+from miga_dataset.episodes import read_episode_table, read_frame_columns
+from miga_dataset.metadata import read_miga_info
+from miga_dataset.schema import ACTION_KEY, EPISODE_COLUMNS, STATE_KEY, SUBSTEP_KEY, describe_layout
 
 
 def composition(root: str | os.PathLike) -> dict[str, Any]:

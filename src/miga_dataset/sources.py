@@ -4,7 +4,7 @@ A source opens one *cell* (task x platform x gripper) at a time and plays episod
 :class:`EpisodeSpec` s; the generator writes whatever it yields. Two sources ship here:
 
 * :class:`ExpertSource` (``--source=expert``): the ``miga_envs`` gymnasium environments and their
-  scripted gripper-specific experts (the only place in ``lerobot_gvla.miga`` that touches the
+  scripted gripper-specific experts (the only place in ``miga_dataset`` that touches the
   simulator, imported lazily inside its methods);
 * :class:`SyntheticSource` (``--source=synthetic``): a deterministic, simulator-free stand-in with
   the same observation layout (RGB, depth in metres, 8-D state, 7-D action, sub-steps), used by
@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from lerobot_gvla.miga.schema import MigaFormatError
+from miga_dataset.schema import MigaFormatError
 
 INJECTED_DROP = "injected_drop"
 INJECTED_DROP_DESCRIPTION = "injected failure: the gripper releases the object early"
@@ -553,7 +553,7 @@ class _ExpertEpisode(Episode):
 
 
 def _check_action_layout(action_layout: str) -> None:
-    from lerobot_gvla.miga.schema import ENV_LAYOUTS
+    from miga_dataset.schema import ENV_LAYOUTS
 
     if action_layout not in ENV_LAYOUTS:
         raise MigaFormatError(

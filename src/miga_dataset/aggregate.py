@@ -33,16 +33,16 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from lerobot_gvla.miga.atomic import atomic_write_text, follow_umask_tree
-from lerobot_gvla.miga.episodes import (
+from miga_dataset.atomic import atomic_write_text, follow_umask_tree
+from miga_dataset.episodes import (
     atomic_write_table,
     data_files,
     episode_files,
     read_parquet,
     read_parquet_schema,
 )
-from lerobot_gvla.miga.metadata import MigaInfo, canonical_order, read_miga_info, write_miga_info
-from lerobot_gvla.miga.schema import (
+from miga_dataset.metadata import MigaInfo, canonical_order, read_miga_info, write_miga_info
+from miga_dataset.schema import (
     ACTION_KEY,
     GRIPPER_KEYS,
     GRIPPER_LEVELS,
@@ -54,7 +54,7 @@ from lerobot_gvla.miga.schema import (
     identity_features,
     index_keys,
 )
-from lerobot_gvla.miga.writer import clean_stale_staging, ensure_writable_parent, staging_path
+from miga_dataset.writer import clean_stale_staging, ensure_writable_parent, staging_path
 from miga_taxonomy import Taxonomy, default_taxonomy
 
 logger = logging.getLogger(__name__)

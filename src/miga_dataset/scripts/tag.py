@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from lerobot_gvla.miga.scripts._common import run
+from miga_dataset.scripts._common import run
 
 
 @dataclass
@@ -52,9 +52,9 @@ class TagConfig:
 
 
 def _body(cfg: TagConfig) -> int:
-    from lerobot_gvla.miga.hub import push_dataset, resolve_root
-    from lerobot_gvla.miga.schema import MigaFormatError
-    from lerobot_gvla.miga.tagger import tag_dataset
+    from miga_dataset.hub import push_dataset, resolve_root
+    from miga_dataset.schema import MigaFormatError
+    from miga_dataset.tagger import tag_dataset
 
     if not cfg.platform or not cfg.gripper:
         raise MigaFormatError("--platform and --gripper are required (taxonomy names)")

@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from lerobot_gvla.miga.scripts._common import run
+from miga_dataset.scripts._common import run
 
 
 @dataclass
@@ -35,8 +35,8 @@ class ValidateConfig:
 
 
 def _body(cfg: ValidateConfig) -> int:
-    from lerobot_gvla.miga.hub import resolve_root
-    from lerobot_gvla.miga.validate import validate_dataset
+    from miga_dataset.hub import resolve_root
+    from miga_dataset.validate import validate_dataset
 
     root = resolve_root(cfg.repo_id, cfg.root)
     problems = validate_dataset(

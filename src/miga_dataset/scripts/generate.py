@@ -25,8 +25,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from lerobot_gvla.miga.executor_options import ExecutorOptions
-from lerobot_gvla.miga.scripts._common import run
+from miga_dataset.executor_options import ExecutorOptions
+from miga_dataset.scripts._common import run
 
 
 @dataclass
@@ -97,10 +97,10 @@ class GenerateConfig(ExecutorOptions, PlanFlags):
 
 
 def _body(cfg: GenerateConfig) -> int:
-    from lerobot_gvla.miga.generate import GenerationPlan, check_source_option, generate
-    from lerobot_gvla.miga.hub import push_dataset
-    from lerobot_gvla.miga.schema import MigaFormatError
-    from lerobot_gvla.miga.sources import check_source
+    from miga_dataset.generate import GenerationPlan, check_source_option, generate
+    from miga_dataset.hub import push_dataset
+    from miga_dataset.schema import MigaFormatError
+    from miga_dataset.sources import check_source
 
     if not cfg.repo_id:
         raise MigaFormatError("--repo_id is required")

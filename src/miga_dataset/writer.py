@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from lerobot_gvla.miga.atomic import follow_umask_tree
-from lerobot_gvla.miga.metadata import MigaInfo, write_miga_info
-from lerobot_gvla.miga.schema import (
+from miga_dataset.atomic import follow_umask_tree
+from miga_dataset.metadata import MigaInfo, write_miga_info
+from miga_dataset.schema import (
     ACTION_KEY,
     DEFAULT_CAMERAS,
     ENV_STATE_KEY,
@@ -482,7 +482,7 @@ def clean_stale_staging(root: Path, tags: Sequence[str]) -> list[Path]:
 
     A folder whose process still runs on this host, or that was made on another host, is kept.
     """
-    from lerobot_gvla.miga.swap import pid_alive
+    from miga_dataset.swap import pid_alive
 
     root = Path(root)
     removed = []
@@ -771,7 +771,7 @@ class MigaDatasetWriter:
     # --- commit / abort -----------------------------------------------------------------------
     def commit(self, provenance: Mapping[str, Any] | None = None) -> Path:
         """Finalize with LeRobot, attach the MiGA metadata and move the dataset to ``root``."""
-        from lerobot_gvla.miga.episodes import write_episode_columns
+        from miga_dataset.episodes import write_episode_columns
 
         if self._closed:
             raise RuntimeError("writer already closed")

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from lerobot_gvla.miga.scripts._common import run
+from miga_dataset.scripts._common import run
 
 
 @dataclass
@@ -20,8 +20,8 @@ class ViewConfig:
 
 
 def _body(cfg: ViewConfig) -> int:
-    from lerobot_gvla.miga.hub import resolve_root
-    from lerobot_gvla.miga.viewer import view_episode
+    from miga_dataset.hub import resolve_root
+    from miga_dataset.viewer import view_episode
 
     out = view_episode(cfg.repo_id, resolve_root(cfg.repo_id, cfg.root), cfg.episode_index, save=cfg.save)
     if out is not None:

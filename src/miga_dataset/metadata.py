@@ -4,7 +4,7 @@
 gripper descriptors); ``MigaEpisode`` one row of per-episode metadata; ``MigaMetadata`` ties both
 to a dataset folder next to LeRobot's own ``LeRobotDatasetMetadata``::
 
-    from lerobot_gvla.miga import MigaMetadata
+    from miga_dataset import MigaMetadata
     meta = MigaMetadata("user/miga_flat", root="data/miga_flat")
     meta.vocabulary["instance"]                # the instance names frames index into
     meta.episodes[0].instance, meta.episodes[0].success
@@ -20,8 +20,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from lerobot_gvla.miga.atomic import atomic_write_text
-from lerobot_gvla.miga.schema import (
+from miga_dataset.atomic import atomic_write_text
+from miga_dataset.schema import (
     ACTION_LAYOUT,
     EPISODE_COLUMNS,
     FORMAT_VERSION,
@@ -383,7 +383,7 @@ class MigaMetadata:
                 f"{self.root}: the features carry no gripper identity / sub-step index; tag it with `miga-tag`"
             )
         self._vocabulary, self._substep_vocabulary = vocab, subs
-        from lerobot_gvla.miga.episodes import read_episode_table
+        from miga_dataset.episodes import read_episode_table
 
         self._table = read_episode_table(self.root)
         self.episodes = [self._row_to_episode(row) for row in self._table]
@@ -435,8 +435,8 @@ class MigaMetadata:
 
     def substep_segments(self, episode_index: int) -> list[tuple[str, int, int]]:
         """The sub-step timeline of an episode: ``(name, first_frame, last_frame_exclusive)``."""
-        from lerobot_gvla.miga.episodes import read_frame_columns
-        from lerobot_gvla.miga.schema import SUBSTEP_KEY
+        from miga_dataset.episodes import read_frame_columns
+        from miga_dataset.schema import SUBSTEP_KEY
 
         cols = read_frame_columns(self.root, [SUBSTEP_KEY], episodes=[episode_index])
         values = cols[SUBSTEP_KEY]

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from lerobot_gvla.miga.scripts._common import run
+from miga_dataset.scripts._common import run
 
 
 @dataclass
@@ -23,9 +23,9 @@ class InfoConfig:
 
 
 def _body(cfg: InfoConfig) -> int:
-    from lerobot_gvla.miga.hub import resolve_root
-    from lerobot_gvla.miga.info import composition, format_composition, plot_composition
-    from lerobot_gvla.miga.schema import MigaFormatError
+    from miga_dataset.hub import resolve_root
+    from miga_dataset.info import composition, format_composition, plot_composition
+    from miga_dataset.schema import MigaFormatError
 
     if cfg.plot is not None and Path(cfg.plot).suffix.lower() != ".png":
         raise MigaFormatError(f"--plot={cfg.plot}: the plot is a PNG file, name it <something>.png")

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from lerobot_gvla.miga.scripts._common import run
+from miga_dataset.scripts._common import run
 
 
 @dataclass
@@ -37,8 +37,8 @@ class HubConfig:
 
 
 def _body(cfg: HubConfig) -> int:
-    from lerobot_gvla.miga.hub import InvalidDatasetError, pull_dataset, push_dataset
-    from lerobot_gvla.miga.schema import MigaFormatError
+    from miga_dataset.hub import InvalidDatasetError, pull_dataset, push_dataset
+    from miga_dataset.schema import MigaFormatError
 
     if cfg.root is None or not cfg.repo_id:
         raise MigaFormatError("--repo_id and --root are required")

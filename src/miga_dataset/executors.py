@@ -3,11 +3,11 @@
 Two datatrove pipeline steps carry the work:
 
 * :class:`GenerateShards`: task ``rank`` writes shard ``rank`` of the plan as one independent
-  MiGA dataset (:func:`lerobot_gvla.miga.generate.write_shard`). datatrove records each finished
+  MiGA dataset (:func:`miga_dataset.generate.write_shard`). datatrove records each finished
   task in ``<root>.miga-parts/logs/generate/completions``; a re-run skips those tasks.
 * :class:`MergeShards`: one task that merges the shards, in plan order, into ``root`` through
   LeRobot's aggregation, validates the result and removes the work folder
-  (:func:`lerobot_gvla.miga.generate.finish`).
+  (:func:`miga_dataset.generate.finish`).
 
 :func:`run_stages` builds the executors from :class:`ExecutorOptions`:
 
@@ -55,13 +55,13 @@ from datatrove.utils.logging import logger as dt_logger
 from datatrove.utils.stats import PipelineStats
 from multiprocess.managers import SyncManager
 
-from lerobot_gvla.miga.executor_options import (  # re-exported: the executors' options live there
+from miga_dataset.executor_options import (  # re-exported: the executors' options live there
     EXECUTORS as EXECUTORS,
 )
-from lerobot_gvla.miga.executor_options import MANAGED_SBATCH as MANAGED_SBATCH
-from lerobot_gvla.miga.executor_options import START_METHODS as START_METHODS
-from lerobot_gvla.miga.executor_options import ExecutorOptions as ExecutorOptions
-from lerobot_gvla.miga.generate import (
+from miga_dataset.executor_options import MANAGED_SBATCH as MANAGED_SBATCH
+from miga_dataset.executor_options import START_METHODS as START_METHODS
+from miga_dataset.executor_options import ExecutorOptions as ExecutorOptions
+from miga_dataset.generate import (
     ShardJob,
     finish,
     logs_dir,
@@ -69,7 +69,7 @@ from lerobot_gvla.miga.generate import (
     read_progress,
     write_shard,
 )
-from lerobot_gvla.miga.schema import MigaFormatError
+from miga_dataset.schema import MigaFormatError
 
 logger = logging.getLogger(__name__)
 
@@ -87,7 +87,7 @@ def reported_in_one_line(log_file: Path) -> Iterator[None]:
 
     datatrove logs every exception of a task with loguru (a traceback of some 140 lines, local
     variables included) to stderr and the task's log file, then re-raises it; the driver then
-    prints its own one line (:func:`lerobot_gvla.miga.scripts._common.run`) for a
+    prints its own one line (:func:`miga_dataset.scripts._common.run`) for a
     :class:`MigaFormatError` or an :class:`OSError`. For those, the task's loguru sinks are
     replaced before the exception reaches datatrove: the traceback goes to the task's log file
     only, or nowhere on a full disk (a failed write to the log file would make loguru print its
@@ -120,7 +120,7 @@ class GenerateShards(PipelineStep):
         self.job = job
 
     def run(self, data: Any = None, rank: int = 0, world_size: int = 1) -> None:
-        from lerobot_gvla.miga.scripts._common import quiet_codecs
+        from miga_dataset.scripts._common import quiet_codecs
 
         if world_size != self.job.num_shards:
             raise MigaFormatError(
@@ -151,7 +151,7 @@ class MergeShards(PipelineStep):
         self.digest, self.keep_parts, self.validate = digest, keep_parts, validate
 
     def run(self, data: Any = None, rank: int = 0, world_size: int = 1) -> None:
-        from lerobot_gvla.miga.scripts._common import quiet_codecs
+        from miga_dataset.scripts._common import quiet_codecs
 
         quiet_codecs()
         with (
@@ -520,7 +520,7 @@ SLURM_JOBS_FILE = "slurm_jobs.json"
 def live_slurm_jobs(parts_dir: str | os.PathLike) -> list[str]:
     """Those of the Slurm jobs last submitted into ``parts_dir`` that are still queued or running.
 
-    The root's lock (:mod:`lerobot_gvla.miga.runlock`) covers a driver while it runs; a Slurm
+    The root's lock (:mod:`miga_dataset.runlock`) covers a driver while it runs; a Slurm
     submission returns at once and its jobs write the shards later, on other machines. A second
     run on the same root meanwhile would submit (or run) the same unfinished shards again, two
     tasks writing one shard's staging folder. ``squeue`` says whether the recorded jobs are still
@@ -607,7 +607,7 @@ def run_stages(
             skip_completed=False,
         )
         merge.run()  # submits the shard array first, then the merge with afterok on it
-        from lerobot_gvla.miga.atomic import atomic_write_text
+        from miga_dataset.atomic import atomic_write_text
 
         atomic_write_text(
             Path(job.parts_dir) / SLURM_JOBS_FILE, json.dumps({"job_ids": [gen.job_id, merge.job_id]})

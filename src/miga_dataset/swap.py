@@ -27,7 +27,7 @@ import socket
 from collections.abc import Iterator
 from pathlib import Path
 
-from lerobot_gvla.miga.schema import MigaFormatError
+from miga_dataset.schema import MigaFormatError
 
 logger = logging.getLogger(__name__)
 

@@ -10,8 +10,8 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import TypeVar
 
-from lerobot_gvla.miga.schema import MigaFormatError
 from miga_cli import parse as parse_flags
+from miga_dataset.schema import MigaFormatError
 
 T = TypeVar("T")
 

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from lerobot_gvla.miga.scripts._common import run
+from miga_dataset.scripts._common import run
 
 
 @dataclass
@@ -32,9 +32,9 @@ class ImportConfig:
 
 
 def _body(cfg: ImportConfig) -> int:
-    from lerobot_gvla.miga.hub import push_dataset
-    from lerobot_gvla.miga.importer import import_published
-    from lerobot_gvla.miga.schema import MigaFormatError
+    from miga_dataset.hub import push_dataset
+    from miga_dataset.importer import import_published
+    from miga_dataset.schema import MigaFormatError
 
     if cfg.src_root is None or cfg.gripper_map is None or not cfg.repo_id:
         raise MigaFormatError("--repo_id, --src_root and --gripper_map are required")

@@ -19,8 +19,8 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from lerobot_gvla.miga.atomic import atomic_output
-from lerobot_gvla.miga.schema import EPISODE_COLUMNS, EPISODE_FIELD_TYPES, MigaFormatError
+from miga_dataset.atomic import atomic_output
+from miga_dataset.schema import EPISODE_COLUMNS, EPISODE_FIELD_TYPES, MigaFormatError
 
 EPISODES_GLOB = "meta/episodes/*/*.parquet"
 DATA_GLOB = "data/*/*.parquet"
@@ -109,7 +109,7 @@ def write_episode_columns(
     """Set the MiGA columns of the episodes table: ``values[episode_index][field] = value``.
 
     Every episode of the dataset must be given every field of ``fields`` (default: all of
-    :data:`~lerobot_gvla.miga.schema.EPISODE_COLUMNS`); other columns are left as they are.
+    :data:`~miga_dataset.schema.EPISODE_COLUMNS`); other columns are left as they are.
     """
     wanted = list(EPISODE_COLUMNS) if fields is None else list(fields)
     unknown = [f for f in wanted if f not in EPISODE_COLUMNS]

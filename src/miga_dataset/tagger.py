@@ -13,7 +13,7 @@ with four renames (old folders parked in ``<root>/.miga-tag-backup``). An error 
 leaves the dataset exactly as it was; an error during the swap rolls it back. Killed at any point,
 the next ``miga-tag`` (or any other ``miga-*`` tool opening the folder) completes or undoes the
 update first (the staging folder carries a READY marker once complete; see
-:mod:`lerobot_gvla.miga.swap`). Re-running the same command on a dataset it already tagged with exactly these values is a no-op.
+:mod:`miga_dataset.swap`). Re-running the same command on a dataset it already tagged with exactly these values is a no-op.
 A full disk while staging is one line naming the dataset; the staging folder is removed.
 
 Retagging (``retag=True``, e.g. to change the gripper of a generated dataset) replaces the identity
@@ -41,15 +41,15 @@ import numpy as np
 import pyarrow as pa
 from tqdm import tqdm
 
-from lerobot_gvla.miga.episodes import (
+from miga_dataset.episodes import (
     atomic_write_table,
     hf_features_metadata_add,
     read_episode_table,
     read_parquet,
     write_episode_columns,
 )
-from lerobot_gvla.miga.metadata import MigaInfo, read_miga_info, write_miga_info
-from lerobot_gvla.miga.schema import (
+from miga_dataset.metadata import MigaInfo, read_miga_info, write_miga_info
+from miga_dataset.schema import (
     ACTION_KEY,
     ACTION_LAYOUT,
     ACTION_LAYOUTS,
@@ -74,7 +74,7 @@ from lerobot_gvla.miga.schema import (
     identity_features,
     layout_names,
 )
-from lerobot_gvla.miga.swap import (  # READY, SWAPPED: re-exported for callers of this module
+from miga_dataset.swap import (  # READY, SWAPPED: re-exported for callers of this module
     READY,  # noqa: F401
     SWAPPED,  # noqa: F401
     mark_ready,
@@ -82,7 +82,7 @@ from lerobot_gvla.miga.swap import (  # READY, SWAPPED: re-exported for callers 
     start_staging,
     swap_in,
 )
-from lerobot_gvla.miga.swap import recover as _recover
+from miga_dataset.swap import recover as _recover
 from miga_taxonomy import Taxonomy, TaxonomyError, default_taxonomy
 
 logger = logging.getLogger(__name__)
@@ -106,7 +106,7 @@ LAYOUT_FLAGS = {STATE_KEY: "--state_layout", ACTION_KEY: "--action_layout"}
 
 
 def recover(root: str | os.PathLike, staging_name: str = STAGING, backup_name: str = BACKUP) -> str | None:
-    """Finish or undo a ``miga-tag`` swap interrupted by a kill (see :func:`lerobot_gvla.miga.swap.recover`)."""
+    """Finish or undo a ``miga-tag`` swap interrupted by a kill (see :func:`miga_dataset.swap.recover`)."""
     return _recover(root, staging_name, backup_name, "miga-tag")
 
 
@@ -251,7 +251,7 @@ def _retag_overwrites(
 
 def _stage_error(root: Path, err: BaseException, during: str) -> MigaFormatError | None:
     """One line for a file-system failure while staging or swapping (``None``: not one of those)."""
-    from lerobot_gvla.miga.aggregate import free_space, human_size, is_out_of_space, tree_size
+    from miga_dataset.aggregate import free_space, human_size, is_out_of_space, tree_size
 
     if is_out_of_space(err):
         need = human_size(tree_size([root / "meta", root / "data"]))

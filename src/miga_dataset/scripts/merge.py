@@ -1,4 +1,4 @@
-"""``python -m lerobot_gvla.miga.scripts.merge --sources='[a,b]' --repo_id=... --root=out``.
+"""``python -m miga_dataset.scripts.merge --sources='[a,b]' --repo_id=... --root=out``.
 
 Merges MiGA datasets (generation shards, tagged recordings with different grippers) into one
 through LeRobot's aggregation, vocabularies merged by name.
@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from lerobot_gvla.miga.scripts._common import run
+from miga_dataset.scripts._common import run
 
 
 @dataclass
@@ -26,9 +26,9 @@ class MergeConfig:
 
 
 def _body(cfg: MergeConfig) -> int:
-    from lerobot_gvla.miga.aggregate import aggregate_miga
-    from lerobot_gvla.miga.schema import MigaFormatError
-    from lerobot_gvla.miga.validate import validate_dataset
+    from miga_dataset.aggregate import aggregate_miga
+    from miga_dataset.schema import MigaFormatError
+    from miga_dataset.validate import validate_dataset
 
     if not cfg.sources or cfg.root is None or not cfg.repo_id:
         raise MigaFormatError("--repo_id, --root and --sources are required")
