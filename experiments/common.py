@@ -468,9 +468,11 @@ def adapt_args(
     *,
     steps: int,
     policy: Sequence[str] = (),
+    lr: float | None = None,
 ) -> list[str]:
     """``lerobot-train`` flags of a run that starts from the GVLA checkpoint ``source``
-    (``--policy.init_from``: its architecture and weights; processors rebuilt for ``data``)."""
+    (``--policy.init_from``: its architecture and weights; processors rebuilt for ``data``) at
+    learning rate ``lr`` (None: the scale's ``adapt_lr``, else its ``lr``)."""
     repo_id, root = data
     args = [
         "--policy.type=gvla",
@@ -479,7 +481,7 @@ def adapt_args(
         "--policy.push_to_hub=false",
         *cfg.get("adapt_policy_args", []),
         *policy,
-        *_schedule(cfg, steps, lr=cfg.get("adapt_lr")),
+        *_schedule(cfg, steps, lr=cfg.get("adapt_lr") if lr is None else lr),
         f"--dataset.repo_id={repo_id}",
         f"--dataset.root={root}",
     ]
@@ -488,7 +490,7 @@ def adapt_args(
 
 def _schedule(cfg: Mapping[str, Any], steps: int, lr: float | None = None) -> list[str]:
     return [
-        f"--policy.optimizer_lr={lr or cfg['lr']}",
+        f"--policy.optimizer_lr={cfg['lr'] if lr is None else lr}",
         f"--policy.scheduler_warmup_steps={min(int(cfg['warmup_steps']), max(steps // 4, 1))}",
         f"--policy.scheduler_decay_steps={steps}",
     ]

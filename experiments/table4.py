@@ -7,7 +7,15 @@ Per ablation (``full`` = none, else ``--policy.ablation=<name>``) and training s
 2. per held-out instance: ``miga-generate`` a few demonstrations of it (seed 2), then
    ``lerobot-train --policy.init_from=<1's checkpoint> --policy.adapt_instances=[<instance>]
    --policy.train_mode=gripper`` (only the gripper prompts, routers, adapters and head learn);
-3. ``miga-benchmark`` of the adapted checkpoint on that instance -> adaptation SR (seeds pooled).
+3. ``miga-benchmark`` of the adapted checkpoint on that instance -> adaptation SR (seeds pooled);
+4. the 0-step reference: the same adaptation run for one step at learning rate 0, which changes
+   no weight, so it is the adapted initialisation itself (the new instance's prompt rows the mean
+   of the trained same-type rows, the base checkpoint's normaliser), evaluated the same way.
+
+The ``none`` arm (the gripper-agnostic backbone, ``--policy.gripper_tokenizer=none``) has no gripper
+parameters to adapt: its 0-step reference is the base checkpoint itself on the new instance, and
+its adaptation fine-tunes the whole model (``--policy.train_mode=full``) on the same demonstrations
+for the same steps.
 
     python -m experiments.table4 --scale=mini --seeds=0,1,2
 """
@@ -56,26 +64,33 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
     # label -> instance -> per seed: cell -> protocol seed -> success (pairs an ablation with the full model)
     episodes: dict[str, dict[str, list]] = {}
     strategies: dict[str, dict[str, dict[str, int]]] = {}
+    zero_step = bool(cfg.get("zero_step_reference", True))
     for ablation in cfg["ablations"]:
-        policy = [] if ablation == "full" else [f"--policy.ablation={ablation}"]
-        label = "GVLA (full)" if ablation == "full" else f"w/o {ablation.removeprefix('no_')}"
+        gripper_agnostic = ablation == "none"
+        if gripper_agnostic:
+            policy, tokenizer, label = [], "none", "none (gripper-agnostic)"
+        else:
+            policy = [] if ablation == "full" else [f"--policy.ablation={ablation}"]
+            tokenizer = "gvla"
+            label = "GVLA (full)" if ablation == "full" else f"w/o {ablation.removeprefix('no_')}"
         analyses, evals = [], {inst: [] for inst in cfg["heldout_instances"]}
+        evals0: dict[str, list] = {inst: [] for inst in cfg["heldout_instances"]}
         episodes[label] = {inst: [] for inst in cfg["heldout_instances"]}
         traces: dict[str, list] = {}
         for seed in seeds:
             ckpt = common.train(
-                runner, f"{label} seed {seed}", common.train_args(cfg, data, seed, policy=policy)
+                runner,
+                f"{label} seed {seed}",
+                common.train_args(cfg, data, seed, tokenizer=tokenizer, policy=policy),
             )
             analyses.append(common.analyze(runner, cfg, f"{label} seed {seed}", ckpt, heldout))
             for inst, idata in adapt_data.items():
-                aargs = common.adapt_args(
-                    cfg,
-                    ckpt,
-                    idata,
-                    seed,
-                    steps=cfg["adapt_steps"],
-                    policy=[f"--policy.adapt_instances=[{inst}]", "--policy.train_mode=gripper"],
+                how = (
+                    ["--policy.train_mode=full"]
+                    if gripper_agnostic
+                    else [f"--policy.adapt_instances=[{inst}]", "--policy.train_mode=gripper"]
                 )
+                aargs = common.adapt_args(cfg, ckpt, idata, seed, steps=cfg["adapt_steps"], policy=how)
                 adapted = common.train(runner, f"{label} -> {inst} seed {seed}", aargs)
                 seed_episodes: dict[str, dict[int, bool]] = {}
                 evals[inst].append(
@@ -91,11 +106,29 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                     )
                 )
                 episodes[label][inst].append(seed_episodes if evals[inst][-1] is not None else None)
+                if zero_step:
+                    if gripper_agnostic:  # nothing gripper-specific to initialise: the base itself
+                        start = ckpt
+                    else:  # one step at learning rate 0 changes no weight: the initialisation itself
+                        zargs = common.adapt_args(cfg, ckpt, idata, seed, steps=1, policy=how, lr=0.0)
+                        start = common.train(runner, f"{label} -> {inst} seed {seed} (0 steps)", zargs)
+                    evals0[inst].append(
+                        common.evaluate(
+                            runner,
+                            cfg,
+                            f"{label} -> {inst} seed {seed} (0 steps)",
+                            start,
+                            cfg["eval_task"],
+                            [inst],
+                        )
+                    )
         strategies[label] = common.strategy_summary(traces)
         cells: dict[str, Any] = {
             "PE": common.mean_cell((a or {}).get("pe", {}).get("overall") for a in analyses)
         }
         for inst in cfg["heldout_instances"]:
+            if zero_step:
+                cells[f"0-step SR {inst}"] = common.pool_sr(evals0[inst])
             cells[f"adapt SR {inst}"] = common.pool_sr(evals[inst])
         rows.append({"label": label, "cells": cells})
     # each ablation against the full model, on the same adaptation episodes: the ablation minus full
@@ -111,7 +144,12 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
     first = f"adapt SR {cfg['heldout_instances'][0]}"
     table = {
         "title": "Table 4: ablations (PE on the held-out split; SR (%) after adapting to a held-out gripper)",
-        "columns": ["PE", *[f"adapt SR {i}" for i in cfg["heldout_instances"]], *deltas],
+        "columns": [
+            "PE",
+            *[f"0-step SR {i}" for i in cfg["heldout_instances"] if zero_step],
+            *[f"adapt SR {i}" for i in cfg["heldout_instances"]],
+            *deltas,
+        ],
         "rows": rows,
         "plot_columns": ["PE", *[f"adapt SR {i}" for i in cfg["heldout_instances"]]],
         "separate_axes": True,
@@ -122,7 +160,10 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         },
         "notes": [
             f"adaptation: {cfg['adapt_episodes']} demonstrations per (task, platform) of each held-out instance, "
-            f"{cfg['adapt_steps']} steps of --policy.train_mode=gripper from each ablation's checkpoint",
+            f"{cfg['adapt_steps']} steps of --policy.train_mode=gripper from each ablation's checkpoint "
+            "(the none arm: --policy.train_mode=full, the whole model, as it has no gripper parameters)",
+            "0-step SR: the adapted initialisation before any step (one step at learning rate 0; the none "
+            "arm: its base checkpoint), on the same protocol episodes",
             "SR: seeds pooled, 95 % Wilson interval, (successes/episodes); PE: mean +- std over seeds",
             "Δ cells: the ablation minus GVLA (full) on the same adaptation episodes (paired by training "
             "seed, cell and protocol seed), success-rate points [95 % two-level bootstrap over training "

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -304,6 +305,11 @@ class GVLAConfig(PreTrainedConfig):
                 f"not gripper_tokenizer={self.gripper_tokenizer!r}: gvla builds its MoA already "
                 "(use_moa_platform / use_moa_gripper), none is gripper-agnostic"
             )
+        if not (math.isfinite(self.optimizer_lr) and self.optimizer_lr >= 0):
+            raise ValueError(
+                f"optimizer_lr={self.optimizer_lr}: must be a finite number >= 0 (0: a run that changes no "
+                "weight, e.g. an adaptation's 0-step reference)"
+            )
         if self.dtype not in ("bfloat16", "float32"):
             raise ValueError(f"Invalid dtype {self.dtype!r}; valid: bfloat16, float32")
         if self.n_action_steps > self.chunk_size:
@@ -491,7 +497,12 @@ class GVLAConfig(PreTrainedConfig):
             fused=self.optimizer_fused,
         )
 
-    def get_scheduler_preset(self):
+    def get_scheduler_preset(self) -> CosineDecayWithWarmupSchedulerConfig | None:
+        if self.optimizer_lr == 0:
+            # a run that changes no weight (the 0-step reference of an adaptation: the
+            # initialisation itself, saved through lerobot-train): nothing to schedule, and LeRobot's
+            # cosine schedule divides by its peak rate
+            return None
         return CosineDecayWithWarmupSchedulerConfig(
             peak_lr=self.optimizer_lr,
             decay_lr=self.scheduler_decay_lr,

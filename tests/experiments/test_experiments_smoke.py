@@ -270,8 +270,9 @@ def test_steps_override_sets_the_budget_and_the_curve(tmp_path):
 MINI_STEPS = {
     "table2": 1 + 2 * 2 * 3 * 2,  # data; 2 backbones x 2 arms x 3 seeds x (train, eval)
     "table3": 2 + 4 * 2 * 3 * 2,  # data + held-out; 4 tokenizers x +-MoA x 3 seeds x (train, analyze)
-    "table4": 3
-    + 7 * 3 * 4,  # data, held-out, adaptation data; 7 ablations x 3 seeds x (train, analyze, adapt, eval)
+    # data, held-out, adaptation data; 8 arms (7 ablations + none) x 3 seeds x (train, analyze, adapt,
+    # eval); the 0-step reference: 7 GVLA arms x 3 seeds x (lr-0 step, eval) + none x 3 seeds x eval
+    "table4": 3 + 8 * 3 * 4 + 7 * 3 * 2 + 3,
     "probing": 2
     + (3 + 1) * 3 * 2
     + 4 * 3 * 3,  # 3 tokenizers + no-MoA x (train, analyze); 4 layers x (train, analyze, eval)
@@ -451,15 +452,47 @@ def test_table3_smoke(smoke):
 def test_table4_smoke(smoke):
     out, first = smoke("table4")
     rows = _rows(_table(out, "table4"))
-    assert list(rows) == ["GVLA (full)", "w/o moa"]
+    assert list(rows) == ["GVLA (full)", "none (gripper-agnostic)"]
     for cells in rows.values():
         assert cells["adapt SR robotiq_2f85"]["n"] == 1 and math.isfinite(cells["PE"]["mean"])
-    adapt = [s for s in first["steps"] if s["kind"] == "train" and "robotiq_2f85" in s["label"]]
-    assert len(adapt) == 2 and all("--policy.train_mode=gripper" in s["args"] for s in adapt)
-    assert all("--policy.adapt_instances=[robotiq_2f85]" in s["args"] for s in adapt)
+        assert cells["0-step SR robotiq_2f85"]["n"] == 1
+    adapt = {s["label"]: s for s in first["steps"] if s["kind"] == "train" and "robotiq_2f85" in s["label"]}
+    assert sorted(adapt) == [
+        "GVLA (full) -> robotiq_2f85 seed 0",
+        "GVLA (full) -> robotiq_2f85 seed 0 (0 steps)",
+        "none (gripper-agnostic) -> robotiq_2f85 seed 0",
+    ]
+    gvla = [
+        adapt["GVLA (full) -> robotiq_2f85 seed 0"],
+        adapt["GVLA (full) -> robotiq_2f85 seed 0 (0 steps)"],
+    ]
+    assert all("--policy.train_mode=gripper" in s["args"] for s in gvla)
+    assert all("--policy.adapt_instances=[robotiq_2f85]" in s["args"] for s in gvla)
+    zero = adapt["GVLA (full) -> robotiq_2f85 seed 0 (0 steps)"]["args"]
+    assert "--policy.optimizer_lr=0.0" in zero and "--steps=1" in zero
+    assert "--policy.train_mode=full" in adapt["none (gripper-agnostic) -> robotiq_2f85 seed 0"]["args"]
+    # the 0-step checkpoint is the adapted initialisation: every weight the base's, the new jaw's
+    # prompt rows the trained jaw's (franka_hand: the only parallel jaw trained)
+    import torch
+    from safetensors.torch import load_file
+
+    base_dir = next(Path(s["dir"]) for s in first["steps"] if s["label"] == "GVLA (full) seed 0")
+    base_model = base_dir / "checkpoints" / "last" / "pretrained_model"
+    zero_model = Path(adapt["GVLA (full) -> robotiq_2f85 seed 0 (0 steps)"]["dir"]) / "checkpoints" / "last"
+    base = load_file(base_model / "model.safetensors")
+    init = load_file(zero_model / "pretrained_model" / "model.safetensors")
+    vocab = json.loads((base_model / "config.json").read_text())["gripper_vocabulary"]["instance"]
+    assert base.keys() == init.keys()
+    [prompts] = [k for k in base if k.endswith("instance_prompts")]
+    jaw, new = vocab.index("franka_hand"), vocab.index("robotiq_2f85")
+    assert torch.equal(init[prompts][new], base[prompts][jaw])
+    assert not torch.equal(base[prompts][new], base[prompts][jaw])  # it was not that row before
+    rest = torch.cat([init[prompts][:new], init[prompts][new + 1 :]])
+    assert torch.equal(rest, torch.cat([base[prompts][:new], base[prompts][new + 1 :]]))
+    assert all(torch.equal(init[k], base[k]) for k in base if k != prompts)
     # the contact mode of each adapted rollout, read from the benchmark's traces
     strategies = json.loads((out / "table4.json").read_text())["strategies"]
-    assert set(strategies) == {"GVLA (full)", "w/o moa"}
+    assert set(strategies) == {"GVLA (full)", "none (gripper-agnostic)"}
     for cells in strategies.values():
         assert list(cells) == ["FlatCan__franka_panda__robotiq_2f85"]
         assert [sum(c.values()) for c in cells.values()] == [1]
