@@ -88,6 +88,22 @@ def test_bad_requests_are_clear_errors():
         register_strategy("X", "y", ("tentacle",))
 
 
+def test_a_second_default_for_a_task_and_type_is_refused():
+    """Which strategy module loads first never decides a default: a (task, type) has one."""
+    added = [("_TwoDefaults", "first"), ("_TwoDefaults", "baseline"), ("_TwoDefaults", "other_type")]
+    try:
+        register_strategy("_TwoDefaults", "first", ("parallel_jaw", "soft"))(lambda ex: [])
+        register_strategy("_TwoDefaults", "baseline", ("parallel_jaw",), default=False)(lambda ex: [])
+        register_strategy("_TwoDefaults", "other_type", ("suction",))(lambda ex: [])
+        with pytest.raises(ExpertError, match=r"_TwoDefaults:first is already the default for soft"):
+            register_strategy("_TwoDefaults", "second", ("soft",))(lambda ex: [])
+        assert ("_TwoDefaults", "second") not in STRATEGIES
+        assert strategies_for("_TwoDefaults", "parallel_jaw") == ["first", "baseline"]
+    finally:
+        for key in added:
+            STRATEGIES.pop(key, None)
+
+
 def test_no_strategy_for_a_type_lists_what_exists():
     class _NoExpertTask(miga_envs.get_task_class("Minimal")):
         name = "NoExpertTask"

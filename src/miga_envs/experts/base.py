@@ -288,8 +288,9 @@ def register_strategy(
     task: str, name: str, gripper_types: Sequence[str], description: str = "", default: bool = True
 ):
     """Decorator: register ``build(expert) -> list[Phase]`` as strategy ``name`` of ``task`` for
-    ``gripper_types``. The first strategy registered with ``default=True`` for a (task, type) is
-    what :func:`make_expert` uses without ``strategy=``."""
+    ``gripper_types``. The strategy registered with ``default=True`` for a (task, type) is what
+    :func:`make_expert` uses without ``strategy=``; a (task, type) has at most one, so which
+    module loads first never decides it (a second default is an :class:`ExpertError`)."""
     types = tuple(gripper_types)
     known = default_taxonomy().type_names
     bad = [t for t in types if t not in known]
@@ -298,6 +299,15 @@ def register_strategy(
 
     def _register(build: Callable[[Expert], list[Phase]]):
         desc = description or (build.__doc__ or "").strip().split("\n")[0]
+        if default:
+            for other in STRATEGIES.values():
+                shared = [t for t in types if t in other.gripper_types]
+                if other.task == task and other.name != name and other.default and shared:
+                    raise ExpertError(
+                        f"strategy {task}:{name}: {task}:{other.name} is already the default for "
+                        f"{', '.join(shared)}; a (task, gripper type) has one default strategy: register "
+                        f"one of them with default=False (a baseline) or narrow its gripper types"
+                    )
         STRATEGIES[(task, name)] = Strategy(task, name, types, build, desc, default)
         return build
 
@@ -571,8 +581,8 @@ def make_expert(
 
 
 _BUILTINS_LOADED = False
-#: the strategy modules that load first, in this order (the first default strategy registered
-#: for a (task, gripper type) is the one :func:`make_expert` picks)
+#: the strategy modules that load first, in this order (which only orders the registry's listing:
+#: each (task, gripper type) has one default strategy, whatever the order)
 BUILTIN_STRATEGY_MODULES = TASK_CATEGORIES  # one module per category, named after it
 #: modules of the package that hold machinery, not strategies
 _MACHINERY_MODULES = frozenset({"base", "geometry", "primitives"})
