@@ -17,7 +17,7 @@ from miga_envs.grippers._servo import ServoGripper
 from miga_envs.registration import get_task_class
 from miga_envs.rendering import RGBDRenderer
 from miga_envs.robots import ARMS, check_gripper_fit, make_arm
-from miga_envs.scene import CAMERAS, DEPTH_FAR, build_scene
+from miga_envs.scene import BLIND_TCP_OFFSET, CAMERAS, DEPTH_FAR, build_scene
 from miga_envs.tasks.base import LiftHoldTask, Task
 from miga_envs.tasks.helpers import CONTACT_SOLREF
 from miga_taxonomy import TaxonomyError, default_taxonomy
@@ -350,12 +350,13 @@ class MigaEnv(gym.Env):
     policy can only know the gripper from the ``gripper`` ids (or the gripper description) it is
     given: the gripper's geoms are drawn by no camera (rendering only: the physics, contacts and
     success rules are unchanged), the wrist camera takes one pose in the flange frame for every
-    gripper (:data:`~miga_envs.scene.BLIND_WRIST_CAMERA_POS`), and ``agent_pos``'s gripper dims
-    (6-7; ``gripper.pos`` in the ``joint_pos`` layout) become the last gripper command and a
-    constant 0 instead of the gripper model's own state. What can still tell the gripper: its
-    length moves the tcp relative to the flange, so the arm's pose and the wrist view's distance to
-    an object differ at the same tcp pose, and the objects move differently under different
-    grasps.
+    gripper (:data:`~miga_envs.scene.BLIND_WRIST_CAMERA_POS`), the arm is driven, homed and
+    observed at one flange-frame control point (:data:`~miga_envs.scene.BLIND_TCP_OFFSET` out on
+    the flange axis) instead of the gripper's tcp, so its posture does not show the tool's length,
+    and ``agent_pos``'s gripper dims (6-7; ``gripper.pos`` in the ``joint_pos`` layout) become the
+    last gripper command and a constant 0 instead of the gripper model's own state. A reset is then
+    the same observation for every gripper. What can still tell the gripper: the policy's own
+    actions and how the objects respond to them (a seal and a grasp move an object differently).
 
     ## Version History
 
@@ -477,21 +478,27 @@ class MigaEnv(gym.Env):
         layout = self.scene.layout
         ws_low, ws_high = self.task_def.workspace(layout)
         hx, hy, hz = self.task_def.home_tcp
+        tool = BLIND_TCP_OFFSET if hide_gripper else self._tool_length()
         if self.arm.max_home_height is not None:
-            excess = max(0.0, self._tool_length() - self.arm.home_tool_length)
+            excess = max(0.0, tool - self.arm.home_tool_length)
             hz = min(hz, self.arm.max_home_height - excess)
+        if hide_gripper:
+            # the control point sits BLIND_TCP_OFFSET out of the flange whatever the tool: let it go
+            # as low as the shortest tool's tcp needs (the floor guard still keeps the gripper's
+            # geometry above the table)
+            ws_low = np.asarray(ws_low, float) - np.array([0.0, 0.0, BLIND_TCP_OFFSET])
         self.home_tcp_pos = np.array([hx, hy, layout.table_top_z + hz])
         self.controller = DiffIKController(
             self.model,
             self.arm.qpos_adr,
             self.arm.dof_adr,
             self.arm.joint_range,
-            self.gripper.tcp_site_id,
+            self.scene.control_site_id,
             np.asarray(self.arm.nominal_home, dtype=float),
             ws_low,
             ws_high,
             ik_config,
-            keypoints=self.scene.gripper_keypoints,
+            keypoints=self.scene.control_keypoints,
             floor_z=self.task_def.floor_z(layout),
             max_joint_step=np.asarray(self.arm.max_joint_velocity, dtype=float) / self.control_freq
             if self.arm.max_joint_velocity
@@ -578,6 +585,20 @@ class MigaEnv(gym.Env):
             return self.task_def.target
         objects = list(self.task_def.objects)
         return objects[0] if len(objects) == 1 else None
+
+    def control_target(self, pos: np.ndarray, mat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The pose of the controlled site (:attr:`Scene.control_site_id`) when the tcp is at
+        (``pos``, ``mat``): the tcp pose itself, except in the blind mode, whose control point is a
+        fixed flange-frame point (for an expert's IK checks, which plan tcp poses)."""
+        if self.scene.control_site_id == self.gripper.tcp_site_id:
+            return np.asarray(pos, float), np.asarray(mat, float)
+        d = mujoco.MjData(self.model)
+        mujoco.mj_kinematics(self.model, d)
+        t, c = self.gripper.tcp_site_id, self.scene.control_site_id
+        rt, rc = d.site_xmat[t].reshape(3, 3), d.site_xmat[c].reshape(3, 3)
+        offset = rt.T @ (d.site_xpos[c] - d.site_xpos[t])  # the control point in the tcp frame
+        mat = np.asarray(mat, float)
+        return np.asarray(pos, float) + mat @ offset, mat @ (rt.T @ rc)
 
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Measured tcp position (3,) and rotation matrix (3, 3), world frame."""
@@ -765,7 +786,14 @@ class MigaEnv(gym.Env):
     def _agent_pos(self) -> np.ndarray:
         if self.action_layout == "joint_pos":
             return self.joint_pos_state()
-        pos, mat = self.tcp_pose()
+        sid = self.scene.control_site_id  # the tcp; in the blind mode the flange-frame control point
+        pos, mat = self.data.site_xpos[sid].copy(), self.data.site_xmat[sid].reshape(3, 3)
+        if self.hide_gripper:
+            # the grippers' different dynamics leave ~1e-14 of noise in the pose, which at a downward
+            # pose (axis-angle norm pi) decides the axis-angle's sign and survives float32 near 0: a
+            # per-gripper signature at reset. Rounded far below any motion (1 nm), the same pose
+            # gives the same numbers
+            pos, mat = np.round(pos, 9) + 0.0, np.round(mat, 9) + 0.0  # + 0.0: no negative zeros
         if self.hide_gripper:  # the same two numbers whatever the gripper: its command, a constant
             gstate = np.array([self._gripper_command, 0.0], dtype=np.float32)
         else:

@@ -47,6 +47,12 @@ WRIST_FOVY = 75.0
 #: smaller grippers, looking at a point 24 cm out (past every tcp: 10-20 cm)
 BLIND_WRIST_CAMERA_POS = (0.0, 0.07, 0.02)
 BLIND_WRIST_CAMERA_TARGET = (0.0, 0.0, 0.24)
+#: the blind mode's control point, the same for every gripper: on the flange's axis, 15 cm out (the
+#: tools' tcps are 8-20 cm out). The arm is driven, homed and observed at this point instead of the
+#: gripper's own tcp, so the arm's pose, the cameras and the state are the same for every gripper;
+#: where the fingers or the cup actually are is what a policy has to know
+BLIND_TCP_OFFSET = 0.15
+BLIND_TCP_SITE = "blind_tcp"
 #: the geom group the blind mode moves the gripper's geoms to: MuJoCo's renderer draws groups 0-2
 #: by default, and the group enters no physics (collisions use contype / conaffinity)
 HIDDEN_GEOM_GROUP = 5
@@ -85,6 +91,11 @@ class Scene:
     #: corners of the gripper's collision geometry (open, at qpos0) in the tcp frame; the
     #: controller keeps them above the floor (the table top)
     gripper_keypoints: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    #: the site the arm is driven, homed and observed at: the gripper's tcp, or in the blind mode
+    #: the flange-frame point :data:`BLIND_TCP_OFFSET` out (-1: the tcp)
+    control_site_id: int = -1
+    #: :attr:`gripper_keypoints` in the control site's frame (what the controller's floor guard uses)
+    control_keypoints: np.ndarray | None = None
     build_seconds: float = 0.0
     stats: dict = field(default_factory=dict)
 
@@ -93,6 +104,10 @@ class Scene:
         return self.gripper.tcp_site_id
 
     def __post_init__(self) -> None:
+        if self.control_site_id < 0:
+            self.control_site_id = self.gripper.tcp_site_id
+        if self.control_keypoints is None:
+            self.control_keypoints = self.gripper_keypoints
         #: the gripper-contact queries (what tasks ask: touches, squeezing force)
         self.contacts = GripperContacts(self.model, self.gripper_geom_ids)
 
@@ -296,6 +311,14 @@ def build_scene(
         raise RuntimeError(f"gripper {gripper.name!r}: its spec needs a body 'base' and a site 'tcp'")
     if hide_gripper:
         wpos, wtarget = blind_wrist_camera_placement(gripper.build_spec())
+        rot, offset = _flange_pose_in_base(gripper_spec)
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, rot.flatten())  # the site's axes are the flange's
+        gripper_spec.body("base").add_site(
+            name=BLIND_TCP_SITE,
+            pos=list(rot @ np.array([0.0, 0.0, BLIND_TCP_OFFSET]) + offset),
+            quat=list(quat),
+        )
     else:
         wpos, wtarget = wrist_camera_placement(gripper, gripper.build_spec())
     spec.attach(gripper_spec, prefix=GRIPPER_PREFIX, site=flange)
@@ -338,6 +361,9 @@ def build_scene(
     if hide_gripper:
         model.geom_group[ggeoms] = HIDDEN_GEOM_GROUP
     cams = {c: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, c) for c in CAMERAS}
+    control = gripper.tcp_site_id
+    if hide_gripper:
+        control = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, GRIPPER_PREFIX + BLIND_TCP_SITE)
     scene = Scene(
         model=model,
         arm=arm,
@@ -348,6 +374,8 @@ def build_scene(
         gripper_body_ids=gbodies,
         gripper_geom_ids=ggeoms,
         gripper_keypoints=gripper_keypoints(model, ggeoms, gripper.tcp_site_id),
+        control_site_id=control,
+        control_keypoints=gripper_keypoints(model, ggeoms, control),
     )
     task.bind(model, scene)
     scene.build_seconds = time.perf_counter() - t0

@@ -368,12 +368,12 @@ def ik_check(env, pos, mat, q_start=None, iterations: int = 60) -> tuple[float, 
     u = env.unwrapped
     ctrl = u.controller
     q0 = u.data.qpos[u.arm.qpos_adr].copy() if q_start is None else np.asarray(q_start, dtype=float)
-    q, perr = ctrl.solve_home(
-        u.data, np.asarray(pos, dtype=float), np.asarray(mat, dtype=float), q0, iterations=iterations
-    )
+    # the controller drives its own site: the tcp, or the blind mode's flange-frame control point
+    cpos, cmat = u.control_target(pos, mat)
+    q, perr = ctrl.solve_home(u.data, cpos, cmat, q0, iterations=iterations)
     sd = ctrl.scratch
     R = sd.site_xmat[ctrl.site_id].reshape(3, 3)
-    rerr = float(np.linalg.norm(rotation_error(np.asarray(mat, dtype=float), R)))
+    rerr = float(np.linalg.norm(rotation_error(cmat, R)))
     margin = float(np.min(np.minimum(q - ctrl.lo, ctrl.hi - q)))
     return float(perr), rerr, margin
 
