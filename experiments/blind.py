@@ -55,6 +55,45 @@ def mean_lpa(analysis: Mapping[str, Any] | None) -> float | None:
     return sum(values) / len(values) if values else None
 
 
+def reset_identity(
+    task: str, grippers: Sequence[str], platform: str, image_size: int, seeds: Sequence[int]
+) -> dict[str, Any]:
+    """Whether a blind reset is the same observation for every gripper: for each seed, both cameras'
+    RGB and depth and ``agent_pos`` of each gripper compared bit for bit with the first gripper's.
+    What a policy sees before it acts then cannot tell the gripper, whatever it learns."""
+    from miga_envs.env import MigaEnv
+
+    differing = []
+    for seed in seeds:
+        first = None
+        for gripper in grippers:
+            env = MigaEnv(
+                task=task,
+                platform=platform,
+                gripper=gripper,
+                obs_type="rgbd",
+                image_size=image_size,
+                hide_gripper=True,
+            )
+            obs, _ = env.reset(seed=int(seed))
+            env.close()
+            flat = {"agent_pos": obs["agent_pos"]}
+            flat.update({f"{k}.{cam}": obs[k][cam] for k in ("pixels", "depth") for cam in obs[k]})
+            if first is None:
+                first = flat
+                continue
+            differing += [
+                f"seed {seed} {gripper} {k}" for k in flat if flat[k].tobytes() != first[k].tobytes()
+            ]
+    return {
+        "task": task,
+        "grippers": list(grippers),
+        "seeds": [int(x) for x in seeds],
+        "identical": not differing,
+        "differing": differing,
+    }
+
+
 def check_manipulation(
     checks: Mapping[str, Any],
     train_acc: Mapping[str, Sequence[float | None]],
@@ -63,9 +102,20 @@ def check_manipulation(
     """The pre-registered manipulation checks against what was measured: one line each, PASS / FAIL /
     not measured (a FAIL means the blind mode leaked and the run is not interpreted)."""
     out = []
+    if "reset_identity" in checks:
+        got = checks["reset_identity"]
+        verdict = "PASS" if got["identical"] else "FAIL"
+        out.append(
+            f"{verdict}: a blind reset is the same observation for {', '.join(got['grippers'])} on seeds "
+            f"{got['seeds']} (both cameras' RGB and depth, agent_pos, bit for bit)"
+            + ("" if got["identical"] else f"; differing: {got['differing'][:6]}")
+        )
     acc_max = float(checks["padding_train_gripper_accuracy_max"])
     acc = [a for a in train_acc.get("padding", []) if a is not None]
-    if acc:
+    behaviour = " (over every demonstration frame: reads the strategies' behaviour too, see the config)"
+    if acc and checks.get("frames_include_behaviour"):
+        out.append(f"reported: padding's training gripper accuracy {acc}{behaviour}")
+    elif acc:
         verdict = "PASS" if max(acc) <= acc_max else "FAIL"
         out.append(f"{verdict}: padding's training gripper accuracy {acc} (max allowed {acc_max})")
     else:
@@ -73,7 +123,9 @@ def check_manipulation(
     lpa_max = float(checks["control_lpa_max"])
     for arm in ("none", "padding"):
         vals = [v for v in lpa.get(arm, []) if v is not None]
-        if vals:
+        if vals and checks.get("frames_include_behaviour"):
+            out.append(f"reported: {arm}'s mean probe accuracy of the gripper type {vals}{behaviour}")
+        elif vals:
             verdict = "PASS" if max(vals) <= lpa_max else "FAIL"
             out.append(
                 f"{verdict}: {arm}'s mean probe accuracy of the gripper type {vals} (max allowed {lpa_max})"
@@ -170,12 +222,19 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         else table_rows(arms, baseline, seeds, results, episodes, train_acc, analyses)
     )
     pre = own["preregistered"]
+    manip = dict(pre["manipulation_checks"])
+    if manip.get("reset_identity_seeds") and not args.dry_run:
+        manip["reset_identity"] = reset_identity(
+            cfg["eval_task"],
+            trained + zero_shot,
+            cfg["platforms"][0],
+            int(cfg["image_size"]),
+            manip["reset_identity_seeds"],
+        )
     checks = (
         []
         if runner.incomplete
-        else check_manipulation(
-            pre["manipulation_checks"], train_acc, {arm: [mean_lpa(a) for a in analyses[arm]] for arm in arms}
-        )
+        else check_manipulation(manip, train_acc, {arm: [mean_lpa(a) for a in analyses[arm]] for arm in arms})
     )
     table = {
         "title": "Blind-gripper experiment: success rate (%) when the gripper is hidden from cameras and state",
@@ -197,6 +256,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "strategies": strategies,
         "preregistered": pre,
         "manipulation_checks": checks,
+        "reset_identity": manip.get("reset_identity"),
     }
     common.finish(runner, NAME, table, cfg, seeds)
     return table

@@ -19,6 +19,30 @@ def test_manipulation_checks_pass_fail_and_not_measured():
     assert leak[1] == "not measured: none's probe accuracy"
 
 
+def test_the_amended_checks_test_the_reset_and_report_the_frame_fitted_ones():
+    identical = {"grippers": ["a", "b"], "seeds": [0, 1], "identical": True, "differing": []}
+    checks = {
+        "padding_train_gripper_accuracy_max": 0.65,
+        "control_lpa_max": 0.65,
+        "frames_include_behaviour": True,
+    }
+    lines = blind.check_manipulation(
+        {**checks, "reset_identity": identical}, {"padding": [0.99]}, {"none": [0.93]}
+    )
+    assert lines[0].startswith("PASS: a blind reset is the same observation for a, b on seeds [0, 1]")
+    assert lines[1].startswith("reported: padding's training gripper accuracy [0.99]")
+    assert lines[2].startswith("reported: none's mean probe accuracy of the gripper type [0.93]")
+    leaked = {**identical, "identical": False, "differing": ["seed 0 b pixels.front"]}
+    line = blind.check_manipulation({**checks, "reset_identity": leaked}, {}, {})[0]
+    assert line.startswith("FAIL: a blind reset") and "seed 0 b pixels.front" in line
+
+
+def test_reset_identity_in_the_simulator():
+    got = blind.reset_identity("FlatRemote", ["robotiq_3f", "ur10_suction_cup"], "franka_panda", 32, [7])
+    assert got["identical"], got["differing"]
+    assert got["seeds"] == [7] and got["grippers"] == ["robotiq_3f", "ur10_suction_cup"]
+
+
 def test_logged_gripper_accuracy_is_the_last_value(tmp_path):
     log = tmp_path / "train.log"
     log.write_text("step:5 loss:1.0 gripper_acc:0.250 x\nstep:10 loss:0.5 gripper_acc:0.875 lr:1e-4\n")
@@ -77,4 +101,5 @@ def test_the_preregistration_is_in_the_config():
     pre = cfg["preregistered"]
     assert pre["manipulation_checks"]["padding_train_gripper_accuracy_max"] < 1
     assert any("paired difference" in e for e in pre["expected_signature"])
-    assert cfg["arms"] == ["gvla", "none", "padding", "language"] and cfg["baseline"] == "none"
+    assert cfg["arms"] == ["gvla", "none", "language", "padding"] and cfg["baseline"] == "none"
+    assert pre["manipulation_checks"]["reset_identity_seeds"] and pre["manipulation_checks"]["amended"]
