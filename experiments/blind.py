@@ -257,6 +257,8 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "preregistered": pre,
         "manipulation_checks": checks,
         "reset_identity": manip.get("reset_identity"),
+        # every protocol episode's outcome: split -> arm -> per training seed: cell -> protocol seed -> success
+        "episodes": episodes,
     }
     common.finish(runner, NAME, table, cfg, seeds)
     return table
