@@ -62,10 +62,14 @@ def test_registered_in_the_constrained_category():
     }
 
 
-def test_importable_from_the_category_module():
-    import miga_envs.tasks.constrained as constrained
+def test_registered_with_the_task_package():
+    """The holder tasks register when miga_envs.tasks loads its modules (no sibling imports them)."""
+    import miga_envs
+    from miga_envs.tasks import TASK_MODULES
 
-    assert constrained._holders.CupHolder is CupHolder
+    assert "constrained_holders" in TASK_MODULES
+    assert miga_envs.get_task_class("CupHolder") is CupHolder
+    assert "CupHolder" in [t["name"] for t in miga_envs.list_tasks(category="constrained")]
 
 
 # --- geometry the strategies rely on ---------------------------------------------------------------
