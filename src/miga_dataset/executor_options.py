@@ -12,7 +12,7 @@ import math
 import os
 import re
 import shutil
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 from miga_dataset.schema import MigaFormatError
 
@@ -69,8 +69,6 @@ class ExecutorOptions:
     def of(cls, config: object) -> ExecutorOptions:
         """The executor options of ``config``, any object with these fields (a command's config
         that inherits them, e.g. ``miga-generate``'s), as a plain :class:`ExecutorOptions`."""
-        from dataclasses import fields
-
         return cls(**{f.name: getattr(config, f.name) for f in fields(cls)})
 
     # --- checks, before any work ------------------------------------------------------------------

@@ -590,15 +590,11 @@ class MigaEnv(gym.Env):
         """The pose of the controlled site (:attr:`Scene.control_site_id`) when the tcp is at
         (``pos``, ``mat``): the tcp pose itself, except in the blind mode, whose control point is a
         fixed flange-frame point (for an expert's IK checks, which plan tcp poses)."""
+        pos, mat = np.asarray(pos, float), np.asarray(mat, float)
         if self.scene.control_site_id == self.gripper.tcp_site_id:
-            return np.asarray(pos, float), np.asarray(mat, float)
-        d = mujoco.MjData(self.model)
-        mujoco.mj_kinematics(self.model, d)
-        t, c = self.gripper.tcp_site_id, self.scene.control_site_id
-        rt, rc = d.site_xmat[t].reshape(3, 3), d.site_xmat[c].reshape(3, 3)
-        offset = rt.T @ (d.site_xpos[c] - d.site_xpos[t])  # the control point in the tcp frame
-        mat = np.asarray(mat, float)
-        return np.asarray(pos, float) + mat @ offset, mat @ (rt.T @ rc)
+            return pos, mat
+        offset, rot = self.scene.control_in_tcp
+        return pos + mat @ offset, mat @ rot
 
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Measured tcp position (3,) and rotation matrix (3, 3), world frame."""
@@ -794,7 +790,7 @@ class MigaEnv(gym.Env):
             # per-gripper signature at reset. Rounded far below any motion (1 nm), the same pose
             # gives the same numbers
             pos, mat = np.round(pos, 9) + 0.0, np.round(mat, 9) + 0.0  # + 0.0: no negative zeros
-        if self.hide_gripper:  # the same two numbers whatever the gripper: its command, a constant
+            # the same two numbers whatever the gripper: its command, a constant
             gstate = np.array([self._gripper_command, 0.0], dtype=np.float32)
         else:
             gstate = np.asarray(self.gripper.state(self.data), dtype=np.float32).reshape(2)

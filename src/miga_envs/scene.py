@@ -96,6 +96,9 @@ class Scene:
     control_site_id: int = -1
     #: :attr:`gripper_keypoints` in the control site's frame (what the controller's floor guard uses)
     control_keypoints: np.ndarray | None = None
+    #: the control site's pose in the tcp frame (position (3,), rotation (3, 3)); both sites are
+    #: fixed to the gripper base, so it is a constant (identity when the control site is the tcp)
+    control_in_tcp: tuple[np.ndarray, np.ndarray] = field(default_factory=lambda: (np.zeros(3), np.eye(3)))
     build_seconds: float = 0.0
     stats: dict = field(default_factory=dict)
 
@@ -232,6 +235,16 @@ def wrist_camera_placement(gripper: Gripper, gripper_spec: mujoco.MjSpec) -> tup
     y_cam = max(WRIST_CAMERA_MIN_OFFSET, y_max + WRIST_CAMERA_CLEARANCE)
     z_cam = float(np.clip(z_top, 0.02, max(0.02, z_tcp - 0.04)))
     return np.array([0.0, y_cam, z_cam]), np.array([0.0, 0.0, z_tcp + WRIST_CAMERA_LOOK_PAST_TCP])
+
+
+def site_in_frame_of(model: mujoco.MjModel, site: int, frame_site: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pose (position, rotation) of ``site`` in the frame of ``frame_site``, at ``qpos0``."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    rf = data.site_xmat[frame_site].reshape(3, 3)
+    return rf.T @ (data.site_xpos[site] - data.site_xpos[frame_site]), rf.T @ data.site_xmat[site].reshape(
+        3, 3
+    )
 
 
 def gripper_keypoints(model: mujoco.MjModel, geom_ids: np.ndarray, tcp_site: int) -> np.ndarray:
@@ -376,6 +389,7 @@ def build_scene(
         gripper_keypoints=gripper_keypoints(model, ggeoms, gripper.tcp_site_id),
         control_site_id=control,
         control_keypoints=gripper_keypoints(model, ggeoms, control),
+        control_in_tcp=site_in_frame_of(model, control, gripper.tcp_site_id),
     )
     task.bind(model, scene)
     scene.build_seconds = time.perf_counter() - t0
