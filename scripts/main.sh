@@ -69,13 +69,16 @@ train() {
             return ;;
     esac
     rm -rf "$dir"  # "fresh": started but no checkpoint file saved yet, nothing to keep
+    # --num_workers=0: the policy keeps decoded frames (decoded_frame_cache_mb), so after the first
+    # epoch a loader process would take a core from the update for almost nothing to do
+    # (bench/bench_train_throughput.py: after vs after_in_process)
     lerobot-train --policy.type=gvla --policy.backbone=pi05 --policy.backbone_size=tiny \
         --policy.gripper_tokenizer="$tokenizer" --policy.device=cpu --policy.push_to_hub=false \
         --policy.chunk_size=10 --policy.n_action_steps=10 --policy.optimizer_lr=3e-4 \
         --policy.scheduler_warmup_steps=100 --policy.scheduler_decay_steps="$STEPS" \
         --dataset.repo_id="$REPO_ID" --dataset.root="$OUT/dataset" --dataset.video_backend=pyav \
         --output_dir="$dir" --job_name="main_$run" --steps="$STEPS" --batch_size="$BATCH_SIZE" \
-        --save_freq=$(( STEPS > 4 ? STEPS / 4 : STEPS )) --log_freq=25 --num_workers=1 --seed=1000 \
+        --save_freq=$(( STEPS > 4 ? STEPS / 4 : STEPS )) --log_freq=25 --num_workers=0 --seed=1000 \
         --wandb.enable=false
 }
 stamp "== 3/6 train tiny GVLA and the gripper-agnostic baseline ($STEPS steps at batch $BATCH_SIZE each)"

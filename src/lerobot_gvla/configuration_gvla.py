@@ -172,6 +172,10 @@ class GVLAConfig(PreTrainedConfig):
     # Training: the dataset decodes only the video streams the policy reads (no depth, no camera
     # outside its inputs); true decodes every stream (lerobot_gvla.dataset_streams).
     decode_unused_streams: bool = False
+    # Training: keep decoded video frames (per loader worker, up to this many MiB) so a frame is
+    # decoded once per run instead of once per visit; the frames are the decoded ones bit for bit
+    # (lerobot_gvla.frame_cache). 0: decode at every visit, as LeRobot does.
+    decoded_frame_cache_mb: int = 1024
     # Speed, same computation up to float rounding (lerobot_gvla.speedups; docs/policy.md has what
     # each one buys). A batch keeps its language columns up to its longest prompt (the rest is
     # padding, masked out of attention anyway).
@@ -309,6 +313,11 @@ class GVLAConfig(PreTrainedConfig):
             raise ValueError(
                 f"optimizer_lr={self.optimizer_lr}: must be a finite number >= 0 (0: a run that changes no "
                 "weight, e.g. an adaptation's 0-step reference)"
+            )
+        if self.decoded_frame_cache_mb < 0:
+            raise ValueError(
+                f"decoded_frame_cache_mb={self.decoded_frame_cache_mb}: give 0 (decode every visit) or a "
+                "positive number of MiB per loader worker"
             )
         if self.dtype not in ("bfloat16", "float32"):
             raise ValueError(f"Invalid dtype {self.dtype!r}; valid: bfloat16, float32")

@@ -124,8 +124,10 @@ class GVLAPolicy(PreTrainedPolicy):
         if unrepaired is not None:  # lerobot-train builds the policy right after loading its dataset
             logger.warning("GVLA: %s", unrepaired)
         from .dataset_streams import select_streams_for
+        from .frame_cache import budget_for
 
         select_streams_for(config, dataset_meta)  # the dataset decodes only the streams read here
+        budget_for(config, dataset_meta)  # ... and each decoded frame once per run
         self.config = config
         self.backbone_config = config.backbone_config()
         self.rtc_processor = RTCProcessor(config.rtc_config) if config.rtc_config is not None else None

@@ -20,7 +20,7 @@ from lerobot.datasets import LeRobotDataset, LeRobotDatasetMetadata, dataset_rea
 from lerobot.datasets.factory import resolve_delta_timestamps
 from lerobot.policies.factory import make_policy, make_pre_post_processors
 
-from lerobot_gvla import dataset_streams
+from lerobot_gvla import dataset_streams, frame_cache
 from lerobot_gvla.configuration_gvla import GVLAConfig
 from miga_taxonomy import GRIPPER_KEYS, GRIPPER_LEVELS, default_taxonomy, vocabulary_feature
 
@@ -193,6 +193,120 @@ def test_seam_in_lerobots_reader_is_intact():
     from lerobot.datasets.dataset_reader import DatasetReader
 
     assert DatasetReader._get_query_timestamps.__wrapped__ is dataset_streams._original_query_timestamps
+
+
+# --------------------------------------------------------------------------------------------------
+# Decoded-frame cache
+# --------------------------------------------------------------------------------------------------
+def _all_items(ds: LeRobotDataset) -> list[dict]:
+    return [ds[i] for i in range(len(ds))]
+
+
+def test_frame_cache_decodes_each_frame_once_and_returns_the_decoded_frames(video_root, decoded):
+    reference = _dataset(video_root)
+    _gvla(reference, decoded_frame_cache_mb=0)  # decode at every visit, as LeRobot does
+    expected = _all_items(reference)
+    assert frame_cache.cache_of(reference.reader) is None
+    decoded.clear()
+
+    ds = _dataset(video_root)
+    _gvla(ds)  # the default budget
+    first = _all_items(ds)
+    assert dict(decoded) == {key: len(ds) for key in RGB}, decoded
+    second = _all_items(ds)
+    assert dict(decoded) == {key: len(ds) for key in RGB}, decoded  # the second epoch decoded nothing
+    cache = frame_cache.cache_of(ds.reader)
+    frames = [key for key in cache.entries if key[0] != "rows"]
+    rows = [key for key in cache.entries if key[0] == "rows"]  # the action chunk of each sample
+    assert len(frames) == len(ds) * len(RGB) and len(rows) == len(ds)
+    assert cache.hits == cache.misses == len(cache.entries)
+    for want, a, b in zip(expected, first, second, strict=True):
+        assert a.keys() == b.keys() == want.keys()
+        for key, value in want.items():
+            if isinstance(value, torch.Tensor):
+                assert a[key].dtype == b[key].dtype == value.dtype, key
+                assert torch.equal(a[key], value) and torch.equal(b[key], value), key
+            else:
+                assert a[key] == b[key] == value, key
+        assert a[RGB[0]].dtype == torch.uint8  # lerobot-train's frames
+    # a hit is the caller's own tensor: changing it in place (a transform) leaves the cache alone
+    second[0][RGB[0]].zero_()
+    assert torch.equal(ds[0][RGB[0]], expected[0][RGB[0]])
+
+
+def test_frame_cache_keeps_float_frames_as_uint8_bit_for_bit(video_root):
+    meta = LeRobotDatasetMetadata("test/streams", root=video_root)
+    floats = LeRobotDataset(
+        "test/streams", root=video_root, delta_timestamps=resolve_delta_timestamps(_config(), meta)
+    )
+    expected = _all_items(floats)
+    frame_cache.set_budget(floats.meta, 16)
+    dataset_streams.skip_unused_streams(floats.meta, RGB)
+    _all_items(floats)
+    cache = frame_cache.cache_of(floats.reader)
+    frames = [stored for key, (stored, _) in cache.entries.items() if key[0] != "rows"]
+    assert len(frames) == len(floats) * len(RGB)
+    assert all(f.dtype == torch.uint8 and f.numel() == 3 * IMG * IMG for f in frames)  # one byte a value
+    for want, got in zip(expected, _all_items(floats), strict=True):
+        for key in RGB:
+            assert got[key].dtype == torch.float32 and torch.equal(got[key], want[key])
+
+
+def test_frame_cache_stops_adding_at_its_budget():
+    cache = frame_cache.FrameCache(budget_bytes=10)
+    cache.put((0, "a", (0.0,)), torch.zeros(6, dtype=torch.uint8))
+    cache.put((0, "b", (0.0,)), torch.zeros(6, dtype=torch.uint8))  # would pass the budget: not kept
+    assert cache.nbytes == 6 and cache.get((0, "b", (0.0,))) is None
+    assert torch.equal(cache.get((0, "a", (0.0,))), torch.zeros(6, dtype=torch.uint8))
+    # a float tensor that is not a uint8 image is kept as it is, exactly
+    odd = torch.tensor([0.123456789, 2.5])
+    big = frame_cache.FrameCache(budget_bytes=1 << 10)
+    big.put(("x",), odd)
+    assert torch.equal(big.get(("x",)), odd) and big.nbytes == odd.numel() * 4
+
+
+def test_frame_cache_budget_reaches_spawned_workers_without_frames(video_root):
+    ds = _dataset(video_root)
+    _gvla(ds, decoded_frame_cache_mb=3)
+    assert pickle.loads(pickle.dumps(ds.meta)).gvla_frame_cache_bytes == frame_cache.FrameCacheBudget(3 << 20)
+    size_cold = len(pickle.dumps(ds))
+    _all_items(ds)
+    assert frame_cache.cache_of(ds.reader).nbytes > 0
+    assert len(pickle.dumps(ds)) == size_cold  # a worker gets the budget, never the main process's frames
+    batch = _first_batch(ds, num_workers=1, multiprocessing_context="spawn")
+    assert torch.equal(batch[RGB[0]][0], ds[0][RGB[0]])
+
+
+def test_frame_cache_budget_is_validated_and_zero_turns_it_off(video_root, decoded):
+    with pytest.raises(ValueError, match="decoded_frame_cache_mb=-1"):
+        _config(decoded_frame_cache_mb=-1)
+    ds = _dataset(video_root)
+    _gvla(ds, decoded_frame_cache_mb=0)
+    _all_items(ds)
+    _all_items(ds)
+    assert dict(decoded) == {key: 2 * len(ds) for key in RGB}, decoded
+    assert not hasattr(ds.meta, frame_cache.BUDGET_ATTR)
+
+
+def test_frame_cache_seam_in_lerobots_reader_is_intact():
+    from lerobot.datasets.dataset_reader import DatasetReader
+
+    assert DatasetReader._query_videos is frame_cache._cached_query_videos
+    assert DatasetReader._query_videos.__wrapped__ is frame_cache._original_query_videos
+    assert DatasetReader._query_hf_dataset.__wrapped__ is frame_cache._original_query_rows
+    frame_cache.check_lerobot_seam()
+
+
+def test_frame_cache_refuses_a_reader_that_no_longer_calls_the_wrapped_methods(monkeypatch, video_root):
+    from lerobot.datasets.dataset_reader import DatasetReader
+
+    def get_item(self, idx):  # a future reader that decodes some other way
+        return {}
+
+    monkeypatch.setattr(DatasetReader, "get_item", get_item)
+    with pytest.raises(RuntimeError, match="decoded_frame_cache_mb=0"):
+        frame_cache.budget_for(_config(), _dataset(video_root).meta)
+    frame_cache.budget_for(_config(decoded_frame_cache_mb=0), _dataset(video_root).meta)  # off: no check
 
 
 # --------------------------------------------------------------------------------------------------
