@@ -17,7 +17,15 @@ controls' probe accuracy: near chance, or the blind mode leaks) and the contact 
 rollouts. The pre-registered expectations are in ``configs/blind.json``, written before any run,
 and are copied into the table's notes with what the run measured.
 
+``--single_gripper_references=true`` adds a diagnostic row: the baseline trained on each trained
+gripper's demonstrations alone (same demonstrations per cell, steps and seeds) and evaluated on that
+gripper, with the pooled baseline's paired difference against it. It separates "pooling the grippers
+costs a blind policy" (the references well above the pooled arms: what knowing the gripper must
+recover) from "the task is not learned at this budget" (the references as low as the pooled arms:
+the experiment cannot show the effect).
+
     python -m experiments.blind --scale=mini --seeds=0,1,2
+    python -m experiments.blind --scale=mini --seeds=0 --arms=none --single_gripper_references=true
 """
 
 from __future__ import annotations
@@ -141,6 +149,10 @@ class BlindConfig(common.DriverConfig):
 
     # arms to run, e.g. gvla,none (a pilot); None: the scale's (configs/blind.json: all four at mini)
     arms: Names | None = None
+    # also train the baseline arm on each trained gripper's demonstrations alone (same steps, same
+    # seeds) and evaluate it on that gripper: what a policy reaches when it never has to tell the
+    # grippers apart, the ceiling that knowing the gripper could recover
+    single_gripper_references: bool = False
 
 
 def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
@@ -216,11 +228,17 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
                 episodes[split][arm].append(got if cells is not None else None)
             analyses[arm].append(common.analyze(runner, cfg, f"{arm} seed {seed}", ckpt, heldout, probe))
         strategies[arm] = common.strategy_summary(traces)
+    reference: dict[str, list] = {"cells": [], "episodes": []}
+    if args.single_gripper_references:
+        reference = single_gripper_references(runner, cfg, baseline, trained, seeds)
     columns, rows = (
         ([], [])
         if runner.incomplete
         else table_rows(arms, baseline, seeds, results, episodes, train_acc, analyses)
     )
+    if args.single_gripper_references and not runner.incomplete:
+        rows.append(reference_row(baseline, seeds, reference, episodes["trained"][baseline]))
+        columns += [c for c in rows[-1]["cells"] if c not in columns]
     pre = own["preregistered"]
     manip = dict(pre["manipulation_checks"])
     if manip.get("reset_identity_seeds") and not args.dry_run:
@@ -259,6 +277,8 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "reset_identity": manip.get("reset_identity"),
         # every protocol episode's outcome: split -> arm -> per training seed: cell -> protocol seed -> success
         "episodes": episodes,
+        # the single-gripper references' outcomes (per training seed: cell -> protocol seed -> success)
+        "reference_episodes": reference["episodes"],
     }
     common.finish(runner, NAME, table, cfg, seeds)
     return table
@@ -301,6 +321,68 @@ def table_rows(
         columns += [c for c in cells if c not in columns]
         rows.append({"label": arm, "cells": cells})
     return columns, rows
+
+
+def single_gripper_references(
+    runner: common.Runner, cfg: Mapping[str, Any], baseline: str, trained: Sequence[str], seeds: Sequence[int]
+) -> dict[str, list]:
+    """Per training seed, the baseline trained and evaluated on each trained gripper alone (blind,
+    the same number of demonstrations per cell, steps and protocol episodes as the pooled arms);
+    returns per seed the merged cells and episodes of every gripper's own policy."""
+    out: dict[str, list] = {"cells": [], "episodes": []}
+    data = {
+        g: common.generate(
+            runner,
+            cfg,
+            f"blind_train_data_{g}",
+            cfg["tasks"],
+            [g],
+            cfg["episodes_per_cell"],
+            0,
+            extra=BLIND_DATA,
+        )
+        for g in trained
+    }
+    for seed in seeds:
+        cells: dict[str, list] | None = {}
+        got: dict[str, dict[int, bool]] = {}
+        for g in trained:
+            ckpt = common.train(
+                runner,
+                f"{baseline} on {g} alone, seed {seed}",
+                common.train_args(cfg, data[g], seed, tokenizer=baseline),
+            )
+            one = common.evaluate(
+                runner,
+                cfg,
+                f"{baseline} on {g} alone, seed {seed}",
+                ckpt,
+                cfg["eval_task"],
+                [g],
+                extra=BLIND_ENV,
+                episodes=got,
+            )
+            cells = None if one is None or cells is None else {**cells, **one}
+        out["cells"].append(cells)
+        out["episodes"].append(got if cells is not None else None)
+    return out
+
+
+def reference_row(
+    baseline: str, seeds: Sequence[int], reference: Mapping[str, list], pooled_episodes: Sequence[Any]
+) -> dict[str, Any]:
+    """The row of the single-gripper references: SR per cell and pooled, and the pooled baseline's
+    paired difference against them (negative: pooling the grippers cost the baseline that much)."""
+    cells: dict[str, Any] = {}
+    merged = merge_cells(reference["cells"])
+    for cell, outcomes in sorted(merged.items()):
+        cells[f"SR {cell.split('__')[-1]}"] = common.sr_cell(sum(outcomes), len(outcomes))
+    pooled = [o for outcomes in merged.values() for o in outcomes]
+    cells["SR trained"] = common.sr_cell(sum(pooled), len(pooled)) if pooled else None
+    cells[f"Δ trained vs {baseline}"] = common.paired_cell(
+        reference["episodes"], pooled_episodes, seeds, names=("one gripper per policy", baseline)
+    )
+    return {"label": f"{baseline}, one gripper per policy (reference)", "cells": cells}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -96,6 +96,24 @@ def test_table_rows_pair_each_arm_with_none():
     assert common.format_cell(delta).startswith("+50.0 [")
 
 
+def test_reference_row_pairs_the_pooled_baseline_with_one_policy_per_gripper():
+    cells = ("FlatRemote__franka_panda__robotiq_3f", "FlatRemote__franka_panda__ur10_suction_cup")
+    seeds = [0, 1]
+    protocol = range(5)
+    # each gripper's own policy succeeds on 4 of 5 episodes; the pooled baseline on 1 of 5
+    own = [{c: {p: p < 4 for p in protocol} for c in cells} for _ in seeds]
+    pooled = [{c: {p: p < 1 for p in protocol} for c in cells} for _ in seeds]
+    reference = {"cells": [{c: [p < 4 for p in protocol] for c in cells} for _ in seeds], "episodes": own}
+    row = blind.reference_row("none", seeds, reference, pooled)
+    assert row["label"] == "none, one gripper per policy (reference)"
+    assert row["cells"]["SR robotiq_3f"]["k"] == 8 and row["cells"]["SR trained"]["n"] == 20
+    delta = row["cells"]["Δ trained vs none"]
+    assert delta["diff"] == 60.0 and delta["n_pairs"] == 20 and delta["n_training_seeds"] == 2
+    # a missing run (a dry run) leaves the difference out instead of pairing what is there
+    missing = blind.reference_row("none", seeds, {"cells": [None, None], "episodes": [None, None]}, pooled)
+    assert missing["cells"]["SR trained"] is None and missing["cells"]["Δ trained vs none"] is None
+
+
 def test_the_preregistration_is_in_the_config():
     cfg = json.loads((common.CONFIG_DIR / "blind.json").read_text())
     pre = cfg["preregistered"]
