@@ -156,8 +156,10 @@ def test_selection_reaches_spawned_loader_workers(video_root):
     _gvla(ds)
     restored = pickle.loads(pickle.dumps(ds.meta))
     assert dataset_streams.decoded_streams(restored).skipped == tuple(DEPTH)
+    assert isinstance(restored.gvla_frame_cache_bytes, frame_cache.FrameCacheBudget)  # the default budget
     batch = _first_batch(ds, num_workers=1, multiprocessing_context="spawn")
     assert set(RGB) <= set(batch) and not set(DEPTH) & set(batch)
+    assert torch.equal(batch[RGB[0]][0], ds[0][RGB[0]])  # the worker's (cached) frames are the decoded ones
 
 
 def test_unused_rgb_camera_is_skipped_unless_transforms_need_it(tmp_path, decoded):
@@ -273,8 +275,8 @@ def test_frame_cache_budget_reaches_spawned_workers_without_frames(video_root):
     _all_items(ds)
     assert frame_cache.cache_of(ds.reader).nbytes > 0
     assert len(pickle.dumps(ds)) == size_cold  # a worker gets the budget, never the main process's frames
-    batch = _first_batch(ds, num_workers=1, multiprocessing_context="spawn")
-    assert torch.equal(batch[RGB[0]][0], ds[0][RGB[0]])
+    # (a spawned worker reading through the budget: test_selection_reaches_spawned_loader_workers,
+    # whose policy has the default budget)
 
 
 def test_frame_cache_budget_is_validated_and_zero_turns_it_off(video_root, decoded):
