@@ -284,6 +284,17 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
     return table
 
 
+def trained_sr_cells(runs: Sequence[Mapping[str, list[bool]] | None]) -> dict[str, Any]:
+    """SR per trained cell (seeds pooled) and over every trained cell, from per-seed cell outcomes."""
+    cells: dict[str, Any] = {}
+    merged = merge_cells(runs)
+    for cell, outcomes in sorted(merged.items()):
+        cells[f"SR {cell.split('__')[-1]}"] = common.sr_cell(sum(outcomes), len(outcomes))
+    pooled = [o for outcomes in merged.values() for o in outcomes]
+    cells["SR trained"] = common.sr_cell(sum(pooled), len(pooled)) if pooled else None
+    return cells
+
+
 def table_rows(
     arms: Sequence[str],
     baseline: str,
@@ -298,12 +309,7 @@ def table_rows(
     columns: list[str] = []
     rows = []
     for arm in arms:
-        cells: dict[str, Any] = {}
-        merged = merge_cells(results["trained"][arm])
-        for cell, outcomes in sorted(merged.items()):
-            cells[f"SR {cell.split('__')[-1]}"] = common.sr_cell(sum(outcomes), len(outcomes))
-        pooled = [o for outcomes in merged.values() for o in outcomes]
-        cells["SR trained"] = common.sr_cell(sum(pooled), len(pooled)) if pooled else None
+        cells: dict[str, Any] = trained_sr_cells(results["trained"][arm])
         zero = [o for outcomes in merge_cells(results["zero_shot"][arm]).values() for o in outcomes]
         cells["SR zero-shot"] = common.sr_cell(sum(zero), len(zero)) if zero else None
         if arm != baseline:
@@ -373,12 +379,7 @@ def reference_row(
 ) -> dict[str, Any]:
     """The row of the single-gripper references: SR per cell and pooled, and the pooled baseline's
     paired difference against them (negative: pooling the grippers cost the baseline that much)."""
-    cells: dict[str, Any] = {}
-    merged = merge_cells(reference["cells"])
-    for cell, outcomes in sorted(merged.items()):
-        cells[f"SR {cell.split('__')[-1]}"] = common.sr_cell(sum(outcomes), len(outcomes))
-    pooled = [o for outcomes in merged.values() for o in outcomes]
-    cells["SR trained"] = common.sr_cell(sum(pooled), len(pooled)) if pooled else None
+    cells = trained_sr_cells(reference["cells"])
     cells[f"Δ trained vs {baseline}"] = common.paired_cell(
         reference["episodes"], pooled_episodes, seeds, names=("one gripper per policy", baseline)
     )

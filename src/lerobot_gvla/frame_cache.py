@@ -138,6 +138,17 @@ def check_lerobot_seam() -> None:
 # --------------------------------------------------------------------------------------------------
 # The seam in LeRobot's DatasetReader
 # --------------------------------------------------------------------------------------------------
+def _cache_for(reader: DatasetReader) -> FrameCache | None:
+    """The reader's cache, made on its first query; None when its dataset has no budget."""
+    budget = getattr(reader._meta, BUDGET_ATTR, None)
+    if budget is None:
+        return None
+    cache = _caches.get(reader)
+    if cache is None:
+        cache = _caches[reader] = FrameCache(budget.nbytes)
+    return cache
+
+
 # (a re-import must not wrap the wrapper)
 _original_query_videos = getattr(DatasetReader._query_videos, "__wrapped__", DatasetReader._query_videos)
 
@@ -145,12 +156,9 @@ _original_query_videos = getattr(DatasetReader._query_videos, "__wrapped__", Dat
 def _cached_query_videos(
     self, query_timestamps: dict[str, list[float]], ep_idx: int
 ) -> dict[str, torch.Tensor]:
-    budget = getattr(self._meta, BUDGET_ATTR, None)
-    if budget is None:
-        return _original_query_videos(self, query_timestamps, ep_idx)
-    cache = _caches.get(self)
+    cache = _cache_for(self)
     if cache is None:
-        cache = _caches[self] = FrameCache(budget.nbytes)
+        return _original_query_videos(self, query_timestamps, ep_idx)
     ep = int(ep_idx)
     found = {k: cache.get((ep, k, tuple(ts))) for k, ts in query_timestamps.items()}
     missing = {k: ts for k, ts in query_timestamps.items() if found[k] is None}
@@ -170,12 +178,9 @@ _original_query_rows = getattr(
 
 
 def _cached_query_rows(self, query_indices: dict[str, list[int]]) -> dict:
-    budget = getattr(self._meta, BUDGET_ATTR, None)
-    if budget is None:
-        return _original_query_rows(self, query_indices)
-    cache = _caches.get(self)
+    cache = _cache_for(self)
     if cache is None:
-        cache = _caches[self] = FrameCache(budget.nbytes)
+        return _original_query_rows(self, query_indices)
     # The video keys are skipped by the original too; a key is (column, the indices it reads).
     wanted = {k: q for k, q in query_indices.items() if k not in self._meta.video_keys}
     found = {k: cache.get(("rows", k, tuple(int(i) for i in q))) for k, q in wanted.items()}
