@@ -15,3 +15,9 @@ STATIC_CONTYPE, STATIC_CONAFFINITY = 1, 0
 DYNAMIC_CONTYPE, DYNAMIC_CONAFFINITY = 2, 3
 PAD_CONTYPE, PAD_CONAFFINITY = 4, 2
 VISUAL_CONTYPE, VISUAL_CONAFFINITY = 0, 0
+
+#: a porous object (a felt-covered ball, a sponge): it touches the table, fixtures, other objects
+#: and gripper links like any free object, but never a suction pad (``PAD`` bits), so an
+#: ``adhesion`` cup finds nothing to hold: the vacuum leaks through the felt (STATIC's contype bit
+#: instead of DYNAMIC's)
+POROUS_CONTYPE, POROUS_CONAFFINITY = STATIC_CONTYPE, DYNAMIC_CONAFFINITY

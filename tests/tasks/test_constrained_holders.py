@@ -14,14 +14,12 @@ from tasks_testlib import evaluate_step, make_env
 
 import miga_envs
 from miga_envs.experts import load_all_strategies, strategies_for
-from miga_envs.tasks.constrained_holders import (
-    BallChannel,
-    BoardStand,
-    BottleRack,
-    CupHolder,
-    EggCup,
-    FoamInsert,
-)
+from miga_envs.tasks.constrained.ball_channel import BallChannel
+from miga_envs.tasks.constrained.board_stand import BoardStand
+from miga_envs.tasks.constrained.bottle_rack import BottleRack
+from miga_envs.tasks.constrained.cup_holder import CupHolder
+from miga_envs.tasks.constrained.egg_cup import EggCup
+from miga_envs.tasks.constrained.foam_insert import FoamInsert
 
 HOLDER_TASKS = (CupHolder, FoamInsert, BoardStand, EggCup, BottleRack, BallChannel)
 
@@ -67,7 +65,7 @@ def test_registered_with_the_task_package():
     import miga_envs
     from miga_envs.tasks import TASK_MODULES
 
-    assert "constrained_holders" in TASK_MODULES
+    assert "constrained.cup_holder" in TASK_MODULES
     assert miga_envs.get_task_class("CupHolder") is CupHolder
     assert "CupHolder" in [t["name"] for t in miga_envs.list_tasks(category="constrained")]
 
@@ -189,7 +187,7 @@ def test_wrong_grasp_geometry_fails(task, gripper, strategy):
 def test_bottlerack_hand_grasp_sits_past_its_power_offset():
     """The hands' grasp on the raised bottle is the power grasp shifted towards the fingertips
     (UNDERCURL_SHIFT): the tcp lands beyond the bottle's axis along the fingers."""
-    from miga_envs.experts.constrained_holders import UNDERCURL_SHIFT
+    from miga_envs.tasks.constrained.bottle_rack import UNDERCURL_SHIFT
 
     env = make_env("BottleRack", "shadow_hand")
     obs, _ = env.reset(seed=0)

@@ -10,7 +10,9 @@ import pytest
 from tasks_testlib import PLATFORMS, instances_of, make_env, run_expert
 
 import miga_envs
-from miga_envs.tasks.constrained import LowShelf, NarrowBin, WallSlot
+from miga_envs.tasks.constrained.low_shelf import LowShelf
+from miga_envs.tasks.constrained.narrow_bin import NarrowBin
+from miga_envs.tasks.constrained.wall_slot import WallSlot
 
 CONSTRAINED = (WallSlot, NarrowBin, LowShelf)
 CASES = [(cls.name, t) for cls in CONSTRAINED for t in cls.gripper_types]

@@ -12,7 +12,12 @@ from tasks_testlib import evaluate_step, make_env, run_expert
 import miga_envs
 from miga_envs.experts.base import Expert, Strategy
 from miga_envs.experts.primitives import down_mat, top_pick_phases
-from miga_envs.tasks.flat_household import FlatBoard, FlatBottle, FlatRemote, FlatSoap, FlatSponge, FlatTin
+from miga_envs.tasks.flat.flat_board import FlatBoard
+from miga_envs.tasks.flat.flat_bottle import FlatBottle
+from miga_envs.tasks.flat.flat_remote import FlatRemote
+from miga_envs.tasks.flat.flat_soap import FlatSoap
+from miga_envs.tasks.flat.flat_sponge import FlatSponge
+from miga_envs.tasks.flat.flat_tin import FlatTin
 
 HOUSEHOLD = (FlatSponge, FlatRemote, FlatTin, FlatBoard, FlatBottle, FlatSoap)
 
@@ -32,7 +37,9 @@ def test_registered_with_a_novel_variant_and_three_types():
 
 
 def test_existing_task_paths_still_resolve():
-    from miga_envs.tasks.flat import FlatBall, FlatCan, FlatCase
+    from miga_envs.tasks.flat.flat_ball import FlatBall
+    from miga_envs.tasks.flat.flat_can import FlatCan
+    from miga_envs.tasks.flat.flat_case import FlatCase
 
     for cls in (FlatCase, FlatBall, FlatCan):
         assert miga_envs.get_task_class(cls.name) is cls
@@ -95,7 +102,7 @@ class _TinForJaws(FlatTin):
 
 def test_parallel_jaws_cannot_straddle_the_tin():
     env = make_env(_TinForJaws, "franka_hand")
-    from miga_envs.experts.flat_household import flattin_envelop
+    from miga_envs.tasks.flat.flat_tin import flattin_envelop
 
     for seed in range(2):
         obs, _ = env.reset(seed=seed)

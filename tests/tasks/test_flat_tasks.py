@@ -8,7 +8,9 @@ import pytest
 from tasks_testlib import PLATFORMS, evaluate_step, make_env, run_expert
 
 import miga_envs
-from miga_envs.tasks.flat import FlatBall, FlatCan, FlatCase
+from miga_envs.tasks.flat.flat_ball import FlatBall
+from miga_envs.tasks.flat.flat_can import FlatCan
+from miga_envs.tasks.flat.flat_case import FlatCase
 
 FLAT = (FlatCase, FlatBall, FlatCan)
 CASES = [(cls.name, t) for cls in FLAT for t in cls.gripper_types]
@@ -179,14 +181,12 @@ def test_fingers_cannot_pinch_the_case_from_above(gripper):
 def _sweep_cases():
     from tasks_testlib import instances_of
 
-    from miga_envs.tasks.flat_household import (
-        FlatBoard,
-        FlatBottle,
-        FlatRemote,
-        FlatSoap,
-        FlatSponge,
-        FlatTin,
-    )
+    from miga_envs.tasks.flat.flat_board import FlatBoard
+    from miga_envs.tasks.flat.flat_bottle import FlatBottle
+    from miga_envs.tasks.flat.flat_remote import FlatRemote
+    from miga_envs.tasks.flat.flat_soap import FlatSoap
+    from miga_envs.tasks.flat.flat_sponge import FlatSponge
+    from miga_envs.tasks.flat.flat_tin import FlatTin
 
     return [
         (cls.name, g, p)

@@ -17,14 +17,12 @@ import miga_envs
 from miga_envs.contact import GripperContacts
 from miga_envs.experts.base import Expert, Strategy
 from miga_envs.experts.primitives import down_mat, top_pick_phases
-from miga_envs.tasks.semantic_household import (
-    HotPan,
-    KitchenKnife,
-    LooseLidJar,
-    PaintBucket,
-    RipeFruit,
-    WetPaintBox,
-)
+from miga_envs.tasks.semantic.hot_pan import HotPan
+from miga_envs.tasks.semantic.kitchen_knife import KitchenKnife
+from miga_envs.tasks.semantic.loose_lid_jar import LooseLidJar
+from miga_envs.tasks.semantic.paint_bucket import PaintBucket
+from miga_envs.tasks.semantic.ripe_fruit import RipeFruit
+from miga_envs.tasks.semantic.wet_paint_box import WetPaintBox
 
 HOUSEHOLD = (HotPan, RipeFruit, WetPaintBox, LooseLidJar, PaintBucket, KitchenKnife)
 

@@ -16,7 +16,9 @@ import miga_envs
 from miga_envs.contact import GripperContacts
 from miga_envs.experts.base import Expert, Strategy
 from miga_envs.experts.primitives import down_mat, top_pick_phases
-from miga_envs.tasks.semantic import FragileBox, ToolHandle, UprightCup
+from miga_envs.tasks.semantic.fragile_box import FragileBox
+from miga_envs.tasks.semantic.tool_handle import ToolHandle
+from miga_envs.tasks.semantic.upright_cup import UprightCup
 
 SEMANTIC = (UprightCup, ToolHandle, FragileBox)
 CASES = [(cls.name, t) for cls in SEMANTIC for t in cls.gripper_types]

@@ -1,4 +1,4 @@
-"""The household stacked tasks (miga_envs.tasks.stacked_household): rules, constraints tripping,
+"""The household stacked tasks (StackedCans ... StackedPlates in miga_envs.tasks.stacked): rules, constraints tripping,
 and the physics that makes each gripper type's strategy the one that fits (a wrong type's
 strategy fails for the reason the task's docstring gives)."""
 
@@ -12,14 +12,12 @@ from tasks_testlib import PLATFORMS, evaluate_step, instances_of, make_env, run_
 
 import miga_envs
 from miga_envs.experts.primitives import fixed_jaw_shift, gripper_profile
-from miga_envs.tasks.stacked_household import (
-    BallOnGlass,
-    PizzaBoxOnBox,
-    PotLid,
-    RodAcrossBlocks,
-    StackedCans,
-    StackedPlates,
-)
+from miga_envs.tasks.stacked.ball_on_glass import BallOnGlass
+from miga_envs.tasks.stacked.pizza_box_on_box import PizzaBoxOnBox
+from miga_envs.tasks.stacked.pot_lid import PotLid
+from miga_envs.tasks.stacked.rod_across_blocks import RodAcrossBlocks
+from miga_envs.tasks.stacked.stacked_cans import StackedCans
+from miga_envs.tasks.stacked.stacked_plates import StackedPlates
 from miga_taxonomy import TaxonomyError
 
 HOUSEHOLD = (StackedCans, BallOnGlass, PizzaBoxOnBox, RodAcrossBlocks, PotLid, StackedPlates)
@@ -73,7 +71,7 @@ def test_ball_needs_the_pressed_seal(monkeypatch):
     env = make_env("BallOnGlass", "ur10_suction_cup")
     ok, info, _ = run_expert(env, 0)
     assert ok and info["rest_stays_put"]
-    import miga_envs.experts.stacked_household as sh
+    import miga_envs.tasks.stacked.ball_on_glass as sh
 
     assert sh.crown_press(0.0275, 0.025) == pytest.approx(0.008)
     assert sh.crown_press(0.0275, 0.005) == 0.0
@@ -142,7 +140,7 @@ def test_rod_a_fixed_jaw_needs_the_shift(seed, monkeypatch):
     the rod's axis (no shift) the 2.2 cm rod is swept off the blocks; with it, it is taken."""
     env = make_env("RodAcrossBlocks", "so101_jaw")
     assert run_expert(env, seed)[0]
-    import miga_envs.experts.stacked_household as sh
+    import miga_envs.tasks.stacked.rod_across_blocks as sh
 
     monkeypatch.setattr(sh, "fixed_jaw_shift", lambda profile, half_width, margin=0.003: 0.0)
     ok, info, _ = run_expert(env, seed)

@@ -9,7 +9,9 @@ import pytest
 from tasks_testlib import PLATFORMS, evaluate_step, make_env, run_expert
 
 import miga_envs
-from miga_envs.tasks.stacked import CoveredBox, StackedBooks, StackTop
+from miga_envs.tasks.stacked.covered_box import CoveredBox
+from miga_envs.tasks.stacked.stack_top import StackTop
+from miga_envs.tasks.stacked.stacked_books import StackedBooks
 from miga_taxonomy import TaxonomyError
 
 STACKED = (StackTop, StackedBooks, CoveredBox)

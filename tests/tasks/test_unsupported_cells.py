@@ -116,7 +116,7 @@ def test_full_size_arms_are_the_arms_without_the_tabletop_flag():
 
 
 def test_flat_tasks_refuse_the_one_fixed_jaw_jaws_where_they_were_measured_to_fail():
-    from miga_envs.tasks.flat import FlatCan
+    from miga_envs.tasks.flat.flat_can import FlatCan
 
     assert "7-9/20" in FlatCan.cell_support("so101_jaw", "franka_panda")
     assert FlatCan.cell_support("so101_jaw", "so101") is None  # 20/20 on its own arm

@@ -81,8 +81,8 @@ Phases (:mod:`miga_envs.experts.base`):
 
 Registry: :func:`register_strategy`, :func:`list_strategies`, :func:`strategies_for`,
 :func:`get_strategy`; :data:`STRATEGIES` maps ``(task, name)`` to :class:`Strategy`. Built-in
-strategies live in ``miga_envs.experts.<category>`` (``flat``, ``stacked``, ``constrained``,
-``semantic``) and load on the first :func:`make_expert` call.
+strategies live beside their task, in the task's module (``miga_envs.tasks.flat.flat_case``:
+the ``FlatCase`` class and its strategies), and register with it.
 
 Primitives (:mod:`miga_envs.experts.primitives`): rotations (``down_mat(yaw)``,
 ``side_mat(approach_xy)``, ``tilt_about``, ``yaw_of_quat``, ``nearest_equivalent_yaw``,

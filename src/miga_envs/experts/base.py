@@ -21,7 +21,7 @@ from miga_envs.experts.geometry import (
     quat_to_mat,
     rotation_error,
 )
-from miga_taxonomy import TASK_CATEGORIES, default_taxonomy
+from miga_taxonomy import default_taxonomy
 
 #: failure modes an expert can inject (annotated failure demonstrations)
 FAILURE_MODES = ("early_release", "missed_grasp", "wrong_strategy")
@@ -580,38 +580,7 @@ def make_expert(
     return Expert(u, spec, noise=noise, seed=seed, failure=failure, requested_strategy=strategy)
 
 
-_BUILTINS_LOADED = False
-#: the strategy modules that load first, in this order (which only orders the registry's listing:
-#: each (task, gripper type) has one default strategy, whatever the order)
-BUILTIN_STRATEGY_MODULES = TASK_CATEGORIES  # one module per category, named after it
-#: modules of the package that hold machinery, not strategies
-_MACHINERY_MODULES = frozenset({"base", "geometry", "primitives"})
-
-
-def strategy_modules() -> list[str]:
-    """Every strategy module of :mod:`miga_envs.experts`, in load order: per category of
-    :data:`BUILTIN_STRATEGY_MODULES`, its module then the modules named ``<category>_*`` (e.g.
-    ``semantic_household``) by name; then any other module of the package, by name."""
-    import pkgutil
-
-    import miga_envs.experts as pkg
-
-    found = sorted(m.name for m in pkgutil.iter_modules(pkg.__path__) if not m.ispkg)
-    order = []
-    for category in BUILTIN_STRATEGY_MODULES:
-        order += [category, *(m for m in found if m.startswith(f"{category}_"))]
-    rest = [m for m in found if m not in order and m not in _MACHINERY_MODULES]
-    return [*order, *rest]
-
-
 def load_builtin_strategies() -> None:
-    """Import the strategy modules shipped with the package (:func:`strategy_modules`; they
-    register on import)."""
-    global _BUILTINS_LOADED
-    if _BUILTINS_LOADED:
-        return
-    import importlib
-
-    for mod in strategy_modules():
-        importlib.import_module(f"miga_envs.experts.{mod}")
-    _BUILTINS_LOADED = True
+    """Register the strategies shipped with the package: each lives in its task's module
+    (``miga_envs.tasks.<category>.<task>``), so importing the tasks registers them."""
+    import miga_envs.tasks  # noqa: F401  (registers every built-in task and its strategies)

@@ -105,6 +105,80 @@ def side_orientations(ex: Expert, approach_xy) -> tuple[np.ndarray, np.ndarray]:
 
 
 # --- recipes: phase lists that many strategies share ----------------------------------------------
+def approach_descend_phases(
+    above,
+    grasp,
+    mat,
+    grip: float,
+    *,
+    approach_description: str,
+    descend_description: str,
+    jitter: float = 0.003,
+    approach_tol: float = 0.005,
+    approach_steps: int = 120,
+    descend_speed: float = 0.012,
+    descend_tol: float = 0.003,
+    settle: int = 2,
+) -> list[Phase]:
+    """approach (a free move to ``above``) -> descend (onto ``grasp``, the ``reach`` move that
+    ``missed_grasp`` stops short), the gripper held at ``grip`` (pre-shaped or open) throughout.
+    Positions may be arrays or callables of the expert."""
+    return [
+        MoveTo(
+            "approach",
+            above,
+            mat,
+            grip=grip,
+            free=True,
+            jitter=jitter,
+            tol=approach_tol,
+            max_steps=approach_steps,
+            description=approach_description,
+        ),
+        MoveTo(
+            "descend",
+            grasp,
+            mat,
+            grip=grip,
+            speed=descend_speed,
+            tol=descend_tol,
+            settle=settle,
+            max_steps=80,
+            role="reach",
+            description=descend_description,
+        ),
+    ]
+
+
+def lift_hold_phases(
+    lift_to,
+    mat,
+    grip: float,
+    speed: float,
+    *,
+    lift_description: str,
+    hold_description: str,
+    label: str = "lift",
+    max_steps: int = 80,
+) -> list[Phase]:
+    """lift (to ``lift_to``, the ``lift`` move where ``early_release`` acts) -> hold (14 steps at
+    the same grip): how every grasp ends."""
+    return [
+        MoveTo(
+            label,
+            lift_to,
+            mat,
+            grip=grip,
+            speed=speed,
+            tol=0.005,
+            max_steps=max_steps,
+            role="lift",
+            description=lift_description,
+        ),
+        Hold("hold", 14, grip=grip, description=hold_description),
+    ]
+
+
 def top_pick_phases(
     ex: Expert,
     grasp_pos,

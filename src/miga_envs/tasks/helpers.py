@@ -31,6 +31,10 @@ from miga_envs.collision import DYNAMIC_CONAFFINITY, DYNAMIC_CONTYPE, STATIC_CON
 #: centimetres into it); the timeconst stays above 2 physics timesteps
 CONTACT_SOLREF = (0.005, 1.0)
 CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+#: contact time constant of thin objects pinched between two fingers: with the stiffer
+#: CONTACT_SOLREF (0.005 s, 2.5 physics steps) a 1.5 cm plate squeezed from both sides chatters
+#: and can be ejected; MuJoCo's default 0.02 s holds it still
+SOFT_SOLREF = (0.02, 1.0)
 
 
 @dataclass
@@ -136,6 +140,16 @@ def add_static_box(
         solref=list(CONTACT_SOLREF),
         solimp=list(CONTACT_SOLIMP),
     )
+
+
+def add_stand(spec: mujoco.MjSpec, table_top_z: float, center, half_xy, height: float) -> float:
+    """The low stand an object lies on: a static block ``height`` tall with a ``half_xy`` top,
+    centred at ``center`` (x, y) on the table (body ``stand``, geom ``stand_geom``). Returns the
+    height of its top face."""
+    top = table_top_z + height
+    stand = spec.worldbody.add_body(name="stand", pos=[*center, top - height / 2])
+    add_static_box(stand, "stand_geom", (*half_xy, height / 2), (0, 0, 0), STAND_RGBA)
+    return top
 
 
 def add_free_body(

@@ -1,10 +1,23 @@
-"""``miga/Minimal-v0``: a table and one free 200 g box (a 5 cm cube every gripper can grasp)."""
+"""``miga/Minimal-v0``: a table and one free 200 g box (a 5 cm cube every gripper can grasp), and
+its expert strategies."""
 
 from __future__ import annotations
+
+import math
 
 import mujoco
 import numpy as np
 
+from miga_envs.experts.base import Expert, register_strategy
+from miga_envs.experts.primitives import (
+    closing_yaw_for_box,
+    down_mat,
+    pinch_mat,
+    top_grasp_height,
+    top_pick_phases,
+    yaw_of_mat,
+    yaw_of_quat,
+)
 from miga_envs.gripper_types import FINGERED_TYPES
 from miga_envs.registration import register_task
 from miga_envs.tasks.base import SceneLayout, Task
@@ -59,3 +72,37 @@ class Minimal(Task):
     def evaluate(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict:
         parts = self.lift_parts(data, self.objects["box"])
         return {"is_success": bool(parts["lifted"] and parts["held"]), **parts}
+
+
+def _minimal_half(ex: Expert) -> np.ndarray:
+    g = ex.task.objects["box"].geom_ids[0]
+    return ex.env.model.geom_size[g].copy()
+
+
+@register_strategy("Minimal", "suction_top", ("suction",), "seal the cup on the cube's top face and lift")
+def minimal_suction(ex: Expert):
+    half = _minimal_half(ex)
+    p = ex.obj_pos("box")
+    yaw = yaw_of_mat(ex.tcp_mat)
+    z = top_grasp_height(ex.profile, p[2], p[2] + half[2], ex.table_top_z)
+    return top_pick_phases(ex, np.array([p[0], p[1], z]), down_mat(yaw), lift=0.2)
+
+
+@register_strategy(
+    "Minimal", "pinch_top", FINGERED_TYPES, "close the fingers across the cube from above and lift"
+)
+def minimal_pinch(ex: Expert):
+    half = _minimal_half(ex)
+    p = ex.obj_pos("box")
+    # a cube fits the fingers across any of its sides: the quarter turn closest to the wrist's yaw
+    yaw, _ = closing_yaw_for_box(yaw_of_quat(ex.obj_quat("box")), half, yaw_of_mat(ex.tcp_mat), math.pi / 2)
+    z = top_grasp_height(ex.profile, p[2], p[2] + half[2], ex.table_top_z)
+    if ex.profile.gripper_type == "dexterous":  # the hand's power grasp (see flatball_power)
+        dx, dz = ex.profile.power_offset
+        R = pinch_mat(down_mat(yaw), ex.profile.opposition_axis)
+        g = (
+            np.array([p[0], p[1], max(p[2] + dz, ex.table_top_z + ex.profile.tip_depth - 0.01)])
+            + dx * R[:, 0]
+        )
+        return top_pick_phases(ex, g, R, lift=0.2)
+    return top_pick_phases(ex, np.array([p[0], p[1], z]), down_mat(yaw), lift=0.2)
