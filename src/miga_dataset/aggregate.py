@@ -456,7 +456,7 @@ def remap_indices(
     ``root`` must be a private copy (see :func:`stage_source`): files are rewritten one by one.
     """
     from lerobot.datasets.compute_stats import DEFAULT_QUANTILES, aggregate_stats, get_feature_stats
-    from lerobot.datasets.io_utils import load_stats, write_stats
+    from lerobot.datasets.io_utils import load_stats
 
     columns = list(maps)
     per_episode: dict[str, dict[int, np.ndarray]] = {c: {} for c in columns}
@@ -511,7 +511,7 @@ def remap_indices(
         stats = load_stats(root) or {}
         for rows in merged.values():
             stats.update(aggregate_stats(rows))
-        write_stats(stats, root)
+        write_sorted_stats(stats, root)
     if vocabularies:
         from miga_taxonomy import vocabulary_feature
 
@@ -521,6 +521,15 @@ def remap_indices(
             if col in info["features"]:
                 info["features"][col]["names"] = vocabulary_feature(names)["names"]
         _atomic_write_json(info_path, info)
+
+
+def write_sorted_stats(stats: dict[str, dict], root: Path) -> None:
+    """LeRobot's ``write_stats`` with the features in name order: ``aggregate_stats`` collects them
+    in a set, so without this ``meta/stats.json``'s bytes would change with ``PYTHONHASHSEED``
+    (same content, another order) and two runs of one seed would not be byte-identical."""
+    from lerobot.datasets.io_utils import write_stats
+
+    write_stats({key: stats[key] for key in sorted(stats)}, root)
 
 
 def _atomic_write_json(path: Path, obj: Any) -> None:
@@ -534,7 +543,7 @@ def refresh_global_stats(root: Path, keys: Sequence[str]) -> None:
     ``task_index`` but keeps the sources' global ones; this makes both agree again.
     """
     from lerobot.datasets.compute_stats import aggregate_stats
-    from lerobot.datasets.io_utils import load_stats, write_stats
+    from lerobot.datasets.io_utils import load_stats
 
     ep_stats: list[dict[str, dict[str, np.ndarray]]] = []
     for path in episode_files(root):
@@ -552,4 +561,4 @@ def refresh_global_stats(root: Path, keys: Sequence[str]) -> None:
         return
     stats = load_stats(root) or {}
     stats.update(aggregate_stats(ep_stats))
-    write_stats(stats, root)
+    write_sorted_stats(stats, root)

@@ -85,6 +85,10 @@ def reference(tmp_path_factory) -> dict:
     assert s["shards"] == 1 and s["new_episodes"] == 12
     content = _content(root)
     assert len(content["episodes"]) == 12 and sum(not e[3] for e in content["episodes"]) > 0
+    # meta/stats.json lists its features in name order, so its bytes do not depend on the
+    # process's PYTHONHASHSEED (LeRobot's aggregate_stats gathers them in a set)
+    stats = json.loads((root / "meta" / "stats.json").read_text())
+    assert len(stats) > 5 and list(stats) == sorted(stats)
     return content
 
 
