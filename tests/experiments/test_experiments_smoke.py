@@ -326,6 +326,32 @@ def test_plans_use_valid_policy_flags_and_separate_seeds(name, scale, tmp_path, 
             assert common._arg_value(args, "--seed") == "1000"
 
 
+def test_table4_plans_the_adaptation_and_the_0_step_reference(tmp_path):
+    """Table 4's adaptation steps at smoke scale (planned, not run; the run is the slow smoke): the
+    GVLA arm adapts only the gripper parts of the held-out jaw from its base checkpoint, once for
+    real and once with lr 0 for one step (the adapted initialisation), the agnostic arm fully."""
+    out = tmp_path / "out"
+    DRIVERS["table4"].run(["--scale=smoke", f"--out={out}", f"--store={tmp_path / 's'}", "--dry_run"])
+    steps = json.loads((out / "run.json").read_text())["steps"]
+    adapt = {s["label"]: s["args"] for s in steps if s["kind"] == "train" and "robotiq_2f85" in s["label"]}
+    assert sorted(adapt) == [
+        "GVLA (full) -> robotiq_2f85 seed 0",
+        "GVLA (full) -> robotiq_2f85 seed 0 (0 steps)",
+        "none (gripper-agnostic) -> robotiq_2f85 seed 0",
+    ]
+    base = {s["label"]: s["dir"] for s in steps if s["kind"] == "train" and "->" not in s["label"]}
+    for label in ("GVLA (full) -> robotiq_2f85 seed 0", "GVLA (full) -> robotiq_2f85 seed 0 (0 steps)"):
+        args = adapt[label]
+        assert "--policy.train_mode=gripper" in args and "--policy.adapt_instances=[robotiq_2f85]" in args
+        assert common._arg_value(args, "--policy.init_from").startswith(base["GVLA (full) seed 0"])
+    zero = adapt["GVLA (full) -> robotiq_2f85 seed 0 (0 steps)"]
+    assert "--policy.optimizer_lr=0.0" in zero and "--steps=1" in zero
+    assert "--policy.optimizer_lr=0.0" not in adapt["GVLA (full) -> robotiq_2f85 seed 0"]
+    assert "--policy.train_mode=full" in adapt["none (gripper-agnostic) -> robotiq_2f85 seed 0"]
+    evals = [s["label"] for s in steps if s["kind"] == "eval"]
+    assert any("0 steps" in label for label in evals)
+
+
 # --- every driver end to end at smoke scale ------------------------------------------------------------------
 
 
@@ -347,14 +373,17 @@ def smoke(tmp_path_factory):
     return run_twice
 
 
-#: Why four of the six smoke runs are slow-marked: each step is a console script whose start-up
+#: Why five of the six smoke runs are slow-marked: each step is a console script whose start-up
 #: alone (torch, LeRobot, MuJoCo) takes 10-30 s on a shared 2-core machine, so the five drivers' 22
-#: steps take about 7 minutes. The default run keeps table2 and table4 (between them every step
-#: kind: generate, train, adapt with init_from / adapt_instances / train_mode=gripper, eval,
-#: analyze, and resume); the plan tests above build every driver's steps at mini and full scale
-#: and parse their policy flags; the blind driver's table and checks are unit-tested in
-#: test_blind_experiment.py. ``pytest -m slow tests/experiments`` runs the other four.
-SLOW_NOTE = "table3 / probing / adaptation / blind end to end"
+#: steps take about 7 minutes (table4's alone about 3). The default run keeps table2 (generate,
+#: train, eval, analyze, resume, the per-strategy table from the benchmark's traces); what table4
+#: adds is covered faster elsewhere: adapting through lerobot-train with init_from /
+#: adapt_instances / train_mode=gripper (tests/policy/test_gvla_lerobot_train.py), the adapted
+#: initialisation's rows (tests/policy/test_gvla_faithful_adaptation.py), and its 0-step and
+#: adaptation steps' flags (the plan tests above, at mini and full scale). The blind driver's
+#: table and checks are unit-tested in test_blind_experiment.py. ``pytest -m slow
+#: tests/experiments`` runs the other five.
+SLOW_NOTE = "table3 / table4 / probing / adaptation / blind end to end"
 
 
 def _table(out: Path, name: str) -> dict:
@@ -449,6 +478,7 @@ def test_table3_smoke(smoke):
     assert (out / "heatmaps" / "gvla_with_MoA_seed0.png").is_file()
 
 
+@pytest.mark.slow  # see SLOW_NOTE
 def test_table4_smoke(smoke):
     out, first = smoke("table4")
     rows = _rows(_table(out, "table4"))
