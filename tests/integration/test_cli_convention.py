@@ -137,6 +137,9 @@ TOOLS = {
         r"make_strategy_strips\.py", _file("bench/make_strategy_strips.py"), "StripsConfig"
     ),
     "task_table": Tool(r"scripts/task_table\.py", _file("scripts/task_table.py"), "TaskTableConfig"),
+    "behaviour_digest": Tool(
+        r"scripts/behaviour_digest\.py", _file("scripts/behaviour_digest.py"), "DigestConfig"
+    ),
     "bench_train_throughput": Tool(
         r"bench_train_throughput\.py", _file("bench/bench_train_throughput.py"), "ThroughputConfig"
     ),
