@@ -12,7 +12,7 @@ rendered reset per task (camera pixels and ``env.render()``). Run it on two tree
     python scripts/behaviour_digest.py --compare='[/tmp/before.json,/tmp/after.json]'
 
 ``--compare`` exits 1 and names every entry that differs (or is missing on one side). A full run
-is about 780 episodes and 37 renders: about 4 minutes on 2 cores (``--workers=2``).
+is about 780 episodes and 37 renders: about 70 s on 2 cores (``--workers=2``).
 """
 
 from __future__ import annotations
