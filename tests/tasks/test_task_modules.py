@@ -115,6 +115,6 @@ def test_the_moved_map_names_only_what_exists():
     for old, homes in _moved.MOVED.items():
         for new, names in homes.items():
             module = importlib.import_module(new)
-            absent = [n for n in names if not hasattr(module, n)]
+            absent = [n for n in names.split() if not hasattr(module, n)]
             assert not absent, f"{old} -> {new}: {absent} are not there"
     assert tasks_pkg.TASK_MODULES is TASK_MODULES
