@@ -163,6 +163,11 @@ def _check_identity(ckpt: Path, repo_id: str, root: Path, fingerprints) -> None:
     assert not torch.allclose(own, other), f"swapping {a_name} for {b_name} left the action unchanged"
 
 
+# slow (about 30 s, two recordings and a lerobot-train run): LeRobot's aggregate of tagged recordings
+# keeping each frame's gripper is tests/miga/test_miga_tag_aggregate.py, a LeRobot-merged dataset
+# feeding the policy each episode's gripper is tests/policy/test_gvla_lerobot_tools.py[merge], and a
+# real lerobot-train run on a LeRobot-edited dataset is test_lerobot_edit_dataset_keeps_the_identity
+@pytest.mark.slow
 def test_tagged_recordings_merged_by_lerobot_keep_their_grippers(tmp_path):
     from lerobot.datasets.aggregate import aggregate_datasets
 
