@@ -161,8 +161,6 @@ class BottleRack(LiftHoldTask):
 
 #: lift speed (m per control step) at most, for the long bottle
 BOTTLE_LIFT_SPEED = 0.01
-
-
 #: a hand's grasp centre moves this much further along its fingers for a raised cylinder (m)
 UNDERCURL_SHIFT = 0.025
 

@@ -23,15 +23,9 @@ HOLDER_BALL_VARIANTS = {
     "train": "a yellow felt ball (tennis ball): 6.2-6.8 cm across, 0.04-0.09 kg, friction 1.0",
     "novel": "a smaller, heavier orange ball (a fruit): 5.7-6.2 cm across, 0.08-0.13 kg, friction 0.8",
 }
-
-
 FINGERS_2 = ("parallel_jaw", "soft")
-
-
 #: soft gripper: open fingertips this far below the table top for a top grasp (the table stops them)
 SOFT_TIP_PRESS = 0.001
-
-
 #: suction cup pressed this far past a vertical face it seals on (m)
 SIDE_SUCTION_PRESS = 0.006
 
@@ -73,15 +67,9 @@ def _pick_box_in_open(ex: Expert, name: str, lift: float, *, hold_steps: int = 1
 
 
 FINGERS = ("parallel_jaw", "three_finger", "soft")
-
-
 #: world up
 UP = np.array([0.0, 0.0, 1.0])
-
-
 #: fingertips stay this far above a holder's rim (m)
 RIM_CLEARANCE = 0.008
-
-
 #: the pads' lowest contact this far below the top of the object at least (m)
 MIN_PAD_DEPTH = 0.012

@@ -180,13 +180,9 @@ def flatcase_push_side(ex: Expert):
 
 #: overhang (m) a hand's hook grasp needs: its curled fingers take about 4 cm of the case's edge
 HOOK_OVERHANG = 0.05
-
-
 #: where the hook grasp puts the tcp: this far inside the case's outer edge and above its
 #: centre plane (m), so that the open fingers lie flat over the edge and curl round and under it
 HOOK_INSET, HOOK_RISE = 0.005, 0.005
-
-
 #: how far the hooked case is raised (m): it hangs a little below level from the fingertips
 HOOK_LIFT = 0.20
 

@@ -171,8 +171,6 @@ def _knife_frame(ex: Expert):
 #: lift speed (m per control step) of a finger grasp on the knife's handle: small jaws hold the
 #: handle low down by its upper edge, and a faster lift (0.012) jerks it out of them
 KNIFE_LIFT_SPEED = 0.006
-
-
 #: gap (m) the fingers keep from the blade's root
 KNIFE_BLADE_MARGIN = 0.006
 

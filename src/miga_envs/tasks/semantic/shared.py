@@ -19,17 +19,11 @@ from miga_envs.experts.primitives import (
 )
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX
-
-
 CYLINDER = mujoco.mjtGeom.mjGEOM_CYLINDER
-
-
 #: contact time constant and damping of a flat-faced part pinched between two stiff pads (the
 #: WetPaintBox box, the knife's handle): with the tasks' stiffer CONTACT_SOLREF it chatters and its
 #: contacts drop out for a control step now and then
 PINCHED_SOLREF = (0.01, 1.0)
-
-
 SPHERE = mujoco.mjtGeom.mjGEOM_SPHERE
 
 
@@ -223,8 +217,6 @@ def _lift_hold(grasp: np.ndarray, R: np.ndarray, grip: float, speed: float, noun
 
 #: suction cup pressed this far past the vertical face it seals on (m)
 SIDE_SEAL_PRESS = 0.006
-
-
 #: how far (m) in front of the face the cup turns horizontal before moving in
 SIDE_SEAL_STANDOFF = 0.05
 

@@ -24,8 +24,6 @@ from miga_envs.tasks.helpers import add_free_geom, add_stand, tilt_angle
 
 #: a box below the target may drift this far (m) / tilt this much (deg) and still "stay put"
 STAY_DIST = 0.015
-
-
 STAY_TILT = 10.0
 
 
