@@ -15,6 +15,8 @@ import sys
 import types
 import warnings
 
+from miga_taxonomy import TASK_CATEGORIES
+
 #: old module -> {new module: the names (space-separated) that the old module defined}
 MOVED: dict[str, dict[str, str]] = {
     "miga_envs.experts.constrained": {
@@ -166,12 +168,7 @@ class _OldModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
     def find_spec(self, fullname, path=None, target=None):
         if fullname not in MOVED or fullname.count(".") != 2:
             return None
-        if fullname.rsplit(".", 1)[1] in (
-            "flat",
-            "constrained",
-            "semantic",
-            "stacked",
-        ) and fullname.startswith("miga_envs.tasks."):
+        if fullname.startswith("miga_envs.tasks.") and fullname.rsplit(".", 1)[1] in TASK_CATEGORIES:
             return None  # the category packages exist: their own __getattr__ forwards
         return importlib.util.spec_from_loader(fullname, self, is_package=False)
 

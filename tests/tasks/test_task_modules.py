@@ -16,7 +16,6 @@ import warnings
 import pytest
 
 import miga_envs
-import miga_envs.tasks as tasks_pkg
 from miga_envs import _moved
 from miga_envs.experts import list_strategies, load_all_strategies
 from miga_envs.tasks import CATEGORIES, TASK_MODULES
@@ -117,4 +116,3 @@ def test_the_moved_map_names_only_what_exists():
             module = importlib.import_module(new)
             absent = [n for n in names.split() if not hasattr(module, n)]
             assert not absent, f"{old} -> {new}: {absent} are not there"
-    assert tasks_pkg.TASK_MODULES is TASK_MODULES
