@@ -36,6 +36,8 @@ from typing import Any
 from lerobot.datasets import dataset_reader
 from lerobot.datasets.dataset_reader import DatasetReader
 
+from lerobot_gvla.lerobot_seams import missing_calls
+
 logger = logging.getLogger(__name__)
 
 #: attribute of a ``LeRobotDatasetMetadata`` holding its :class:`DecodedStreams`
@@ -152,14 +154,12 @@ _selected_query_timestamps.__wrapped__ = _original_query_timestamps  # type: ign
 def check_lerobot_seam() -> None:
     """Raise :class:`StreamSelectionError` if ``DatasetReader`` no longer works the way the wrapper needs:
     ``get_item`` decodes exactly the streams ``_get_query_timestamps`` returns, via ``_query_videos``."""
-    problems = []
-    try:
-        source = inspect.getsource(DatasetReader.get_item)
-    except (OSError, TypeError):
-        source = ""
-    for needle in ("self._get_query_timestamps(", "self._query_videos(query_timestamps"):
-        if needle not in source:
-            problems.append(f"DatasetReader.get_item no longer calls {needle[5:]}...)")
+    problems = [
+        f"DatasetReader.get_item no longer calls {call[5:]}...)"
+        for call in missing_calls(
+            DatasetReader.get_item, ("self._get_query_timestamps(", "self._query_videos(query_timestamps")
+        )
+    ]
     params = list(inspect.signature(_original_query_timestamps).parameters)
     if params[:3] != ["self", "current_ts", "query_indices"]:
         problems.append(f"DatasetReader._get_query_timestamps takes {params}")

@@ -28,13 +28,14 @@ A reader whose metadata carries no budget (any other policy, any other tool) is 
 
 from __future__ import annotations
 
-import inspect
 import weakref
 from dataclasses import dataclass, field
 from typing import Any
 
 import torch
 from lerobot.datasets.dataset_reader import DatasetReader
+
+from lerobot_gvla.lerobot_seams import missing_calls
 
 #: attribute of a ``LeRobotDatasetMetadata`` holding the cache budget in bytes
 BUDGET_ATTR = "gvla_frame_cache_bytes"
@@ -122,11 +123,7 @@ def budget_for(config: Any, meta: Any | None) -> None:
 def check_lerobot_seam() -> None:
     """Raise ``RuntimeError`` if ``DatasetReader.get_item`` no longer reads a sample through the two
     methods the cache wraps (a LeRobot upgrade): then the cache would silently do nothing."""
-    try:
-        source = inspect.getsource(DatasetReader.get_item)
-    except (OSError, TypeError):
-        source = ""
-    missing = [m for m in ("self._query_hf_dataset(", "self._query_videos(") if m not in source]
+    missing = missing_calls(DatasetReader.get_item, ("self._query_hf_dataset(", "self._query_videos("))
     if missing:
         raise RuntimeError(
             f"GVLA's decoded-frame cache cannot work with this LeRobot: DatasetReader.get_item no longer "

@@ -197,6 +197,31 @@ def test_seam_in_lerobots_reader_is_intact():
     assert DatasetReader._get_query_timestamps.__wrapped__ is dataset_streams._original_query_timestamps
 
 
+def test_stream_selection_refuses_a_reader_that_no_longer_calls_the_wrapped_methods(monkeypatch):
+    from lerobot.datasets.dataset_reader import DatasetReader
+
+    def get_item(self, idx):  # a future reader that decodes without asking for query timestamps
+        return self._query_videos({}, 0)
+
+    monkeypatch.setattr(DatasetReader, "get_item", get_item)
+    with pytest.raises(dataset_streams.StreamSelectionError) as err:
+        dataset_streams.check_lerobot_seam()
+    message = str(err.value)
+    assert "no longer calls _get_query_timestamps(...)" in message and "_query_videos" in message, message
+
+
+def test_missing_calls_reads_the_source_and_reports_an_unreadable_one_as_missing():
+    from lerobot_gvla.lerobot_seams import missing_calls
+
+    def reader(self):
+        return self._query_videos({}, 0)
+
+    assert missing_calls(reader, ("self._query_videos(", "self._query_hf_dataset(")) == [
+        "self._query_hf_dataset("
+    ]
+    assert missing_calls(len, ("len(",)) == ["len("]  # a builtin has no Python source
+
+
 # --------------------------------------------------------------------------------------------------
 # Decoded-frame cache
 # --------------------------------------------------------------------------------------------------
