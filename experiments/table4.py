@@ -32,6 +32,11 @@ from experiments import common
 NAME = "table4"
 
 
+def ablation_label(ablation: str) -> str:
+    """The table's row label of a GVLA ablation (``full`` or a ``GVLAConfig.ABLATIONS`` name)."""
+    return "GVLA (full)" if ablation == "full" else f"w/o {ablation.removeprefix('no_')}"
+
+
 def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
     args = common.parse_args(NAME, __doc__, argv)
     cfg, runner, seeds = common.setup(NAME, args)
@@ -72,7 +77,7 @@ def run(argv: Sequence[str] | None = None) -> dict[str, Any]:
         else:
             policy = [] if ablation == "full" else [f"--policy.ablation={ablation}"]
             tokenizer = "gvla"
-            label = "GVLA (full)" if ablation == "full" else f"w/o {ablation.removeprefix('no_')}"
+            label = ablation_label(ablation)
         analyses, evals = [], {inst: [] for inst in cfg["heldout_instances"]}
         evals0: dict[str, list] = {inst: [] for inst in cfg["heldout_instances"]}
         episodes[label] = {inst: [] for inst in cfg["heldout_instances"]}

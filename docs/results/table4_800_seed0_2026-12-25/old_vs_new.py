@@ -20,20 +20,22 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from experiments.table4 import ablation_label
+
 from experiments import common, stats
 from miga_cli import parse
 
 HERE = Path(__file__).resolve().parent
-#: ablation name (old_code_adaptation.sh's folder) -> the table4 driver's row label
-LABELS = {
-    "full": "GVLA (full)",
-    "no_platform_prompt": "w/o platform_prompt",
-    "no_type_prompt": "w/o type_prompt",
-    "no_instance_prompt": "w/o instance_prompt",
-    "no_moa": "w/o moa",
-    "no_moa_gripper": "w/o moa_gripper",
-    "no_moa_platform": "w/o moa_platform",
-}
+#: the GVLA ablations old_code_adaptation.sh adapted (its folder names), in the table's order
+ABLATIONS = (
+    "full",
+    "no_platform_prompt",
+    "no_type_prompt",
+    "no_instance_prompt",
+    "no_moa",
+    "no_moa_gripper",
+    "no_moa_platform",
+)
 INSTANCE = "robotiq_2f85"
 EVAL_SEED = 1000
 #: old_code_adaptation.sh's steps per ablation, each with its log
@@ -73,7 +75,8 @@ def compare(cfg: CompareConfig) -> dict[str, Any]:
     run = json.loads(cfg.run.read_text())
     new_dirs = _new_eval_dirs(run)
     rows = []
-    for ablation, label in LABELS.items():
+    for ablation in ABLATIONS:
+        label = ablation_label(ablation)
         new = {
             "adapt": _episodes(new_dirs.get(f"{label} -> {INSTANCE} seed 0")),
             "zero": _episodes(new_dirs.get(f"{label} -> {INSTANCE} seed 0 (0 steps)")),
